@@ -18,13 +18,14 @@ import numpy as np
 
 from controllers.base import Controller, ControllerModel, Measurement, PathReference
 from controllers.feedforward import steady_state_sideslip, steady_state_steer
+from evaluator.longitudinal import friction_limited_acceleration
 from evaluator.road.path import ReferencePath, lateral_error_rate
 from evaluator.sensing.sensors import Sensors
 from evaluator.speed import SpeedFollower
 from evaluator.trajectory import BASE_COLUMNS
 from evaluator.vehicle.actuator import ActuatorParams
 from evaluator.vehicle.integrators import advance
-from evaluator.vehicle.params import VehicleParams
+from evaluator.vehicle.params import GRAVITY, VehicleParams
 from evaluator.validation import whole_ratio
 from evaluator.vehicle.plants import PSI, R, VY, X, Y, lateral_acceleration, pack_params, plant_model_code
 
@@ -120,12 +121,15 @@ class EgoVehicle:
     def advance(self, t: float, duration: float, max_ax: float = math.inf) -> None:
         """Move the true motion from ``t`` by ``duration`` [s] (a whole number of plant steps)
         with the held command, the speed follower setting the acceleration, capped at
-        ``max_ax`` [m/s^2] (a traffic-aware limit); the speed never drops below zero."""
+        ``max_ax`` [m/s^2] (a traffic-aware limit) and then to the friction circle left by
+        the lateral acceleration (:func:`friction_limited_acceleration`); the speed never
+        drops below zero."""
         n = self._substeps.get(duration)
         if n is None:
             n = self._substeps[duration] = whole_ratio(duration, self.plant_dt, "integration interval / plant step")
         ax = self.speed.acceleration(t, self.s, self.vx, duration)
-        self.ax = max(min(ax, max_ax), -self.vx / duration)
+        ax = friction_limited_acceleration(min(ax, max_ax), self.ay, self.mu, GRAVITY)
+        self.ax = max(ax, -self.vx / duration)
         vx_next = self.vx + self.ax * duration
         a = self.actuator
         self.delta, self.ay = advance(self.model, self.x, self.delta, self.delta_cmd, self.vx, self.ax, self.mu,

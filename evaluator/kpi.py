@@ -33,6 +33,7 @@ from scipy import signal
 
 from evaluator.errors import ConfigError
 from evaluator.validation import require_positive
+from evaluator.vehicle.params import GRAVITY
 
 CHATTERING_SEGMENT_PERIODS = 10.0
 """Welch segment length of the chattering index, in periods of its cut-off frequency (a
@@ -309,6 +310,25 @@ def max_abs_lateral_jerk(trajectory: pd.DataFrame, settings: KpiSettings) -> flo
     return float(np.max(np.abs(jerk)))
 
 
+def max_abs_longitudinal_acceleration(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Largest |ax|, the longitudinal acceleration of the centre of gravity [m/s^2]."""
+    return _max_abs(trajectory, "ax")
+
+
+def max_friction_utilisation(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Largest combined acceleration over the friction limit, ``sqrt(ax^2 + ay^2) / (mu g)``
+    [-] (the friction circle of :mod:`evaluator.longitudinal`; above 1 the tyres are asked
+    for more than the road gives)."""
+    combined = np.hypot(_values(trajectory, "ax"), _values(trajectory, "ay"))
+    return float(np.max(combined / (_values(trajectory, "mu") * GRAVITY)))
+
+
+def max_abs_longitudinal_jerk(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Largest |d ax / dt| [m/s^3], finite differences between consecutive rows (unfiltered:
+    a step of the demanded acceleration shows as its size over one step)."""
+    return float(np.max(np.abs(np.diff(_values(trajectory, "ax")) / np.diff(_values(trajectory, "t")))))
+
+
 def lane_departure_count(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
     """Number of lane departures [-]: entries of ``lane_departure`` into the set state, a
     departure already under way at the first row counting as one."""
@@ -371,6 +391,12 @@ KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (
            max_abs_lateral_acceleration, ("t", "ay")),
     KpiDef("max_abs_lateral_jerk", "m/s^3", "largest |lateral jerk|, UN R79 low-pass and moving average",
            max_abs_lateral_jerk, ("t", "ay")),
+    KpiDef("max_abs_longitudinal_acceleration", "m/s^2", "largest |longitudinal acceleration|",
+           max_abs_longitudinal_acceleration, ("ax",)),
+    KpiDef("max_friction_utilisation", "-", "largest combined acceleration over mu g",
+           max_friction_utilisation, ("ax", "ay", "mu")),
+    KpiDef("max_abs_longitudinal_jerk", "m/s^3", "largest |longitudinal jerk|", max_abs_longitudinal_jerk,
+           ("t", "ax")),
     KpiDef("lane_departure_count", "-", "number of lane departures", lane_departure_count, ("lane_departure",)),
     KpiDef("collision_count", "-", "number of collisions", collision_count, ("collision",)),
     KpiDef("min_gap_to_leader", "m", "smallest gap to the leader", min_gap_to_leader, ("gap_leader",)),

@@ -15,15 +15,15 @@ from evaluator.kpi import KPIS, RUN_KPIS, KpiSettings, apply_window, compute_kpi
 
 DEFAULTS = KpiSettings()
 SUMO_COLUMNS = ("gap_leader", "ttc", "lane_departure", "collision")
-STATE_COLUMNS = ("x", "y", "yaw", "vx", "vy", "yaw_rate", "beta", "lateral_error", "lateral_error_rate",
-                 "heading_error", "curvature_ref", "yaw_rate_ref", "steer_cmd", "steer", "ay", "s", "mu",
+STATE_COLUMNS = ("x", "y", "yaw", "vx", "vy", "ax", "yaw_rate", "beta", "lateral_error", "lateral_error_rate",
+                 "heading_error", "curvature_ref", "yaw_rate_ref", "steer_cmd", "steer", "ay", "s",
                  "controller_time", "lane_departure", "collision")
 
 
 def trajectory(t, **columns):
-    """A trajectory on times ``t`` [s]: every logged column zero unless given, no leader."""
+    """A trajectory on times ``t`` [s]: every logged column zero unless given, mu 1, no leader."""
     t = np.asarray(t, dtype=float)
-    data = {"t": t, **{name: np.zeros_like(t) for name in STATE_COLUMNS},
+    data = {"t": t, **{name: np.zeros_like(t) for name in STATE_COLUMNS}, "mu": np.ones_like(t),
             "gap_leader": np.full_like(t, np.nan), "ttc": np.full_like(t, np.inf)}
     data.update({name: np.broadcast_to(np.asarray(value, dtype=float), t.shape) for name, value in columns.items()})
     return pd.DataFrame(data)
@@ -252,6 +252,7 @@ def test_registry_names_units_and_order_are_stable():
         "max_abs_heading_error", "rms_heading_error", "max_abs_yaw_rate_error", "max_abs_sideslip",
         "max_abs_steer", "max_abs_steer_rate", "rms_steer_rate", "steer_total_variation",
         "steer_chattering_index", "max_abs_lateral_acceleration", "max_abs_lateral_jerk",
+        "max_abs_longitudinal_acceleration", "max_friction_utilisation", "max_abs_longitudinal_jerk",
         "lane_departure_count", "collision_count", "min_gap_to_leader", "min_time_to_collision",
         "mean_controller_time", "max_controller_time"]
     assert list(RUN_KPIS) == ["wall_time", "real_time_factor"]
@@ -330,3 +331,14 @@ def test_kpis_ignore_the_clock_origin(data, shift):
     shifted = compute_kpis(trajectory(t + shift, **columns))
     for name in base:
         assert shifted[name] == pytest.approx(base[name], rel=1e-6, abs=1e-6, nan_ok=True), name
+
+
+def test_longitudinal_kpis_against_hand_computed_values():
+    # ax steps from 0 to -2.4 m/s^2 between t = 0.1 and 0.2 s while ay is 1.8 m/s^2 on mu 0.5:
+    # combined sqrt(2.4^2 + 1.8^2) = 3.0 m/s^2 = 3.0 / 4.905 of mu g; jerk 2.4 / 0.1 = 24 m/s^3.
+    t = np.arange(0.0, 1.0, 0.1)
+    ax = np.where(t > 0.15, -2.4, 0.0)
+    result = compute_kpis(trajectory(t, ax=ax, ay=1.8, mu=0.5))
+    assert result["max_abs_longitudinal_acceleration"] == pytest.approx(2.4)
+    assert result["max_friction_utilisation"] == pytest.approx(3.0 / (0.5 * 9.81))
+    assert result["max_abs_longitudinal_jerk"] == pytest.approx(24.0)
