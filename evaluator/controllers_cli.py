@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from controllers.conformance import check_controller
-from controllers.registry import controller_names, gains_class, load_plugins
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -18,6 +16,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def list_controllers(args: argparse.Namespace) -> int:
+    from controllers.conformance import check_controller
+    from controllers.registry import controller_names, gains_class, load_plugins
+
     load_plugins(args.plugin)
     for name in controller_names():
         gains = ", ".join(f"{f.name}={f.default}" for f in dataclasses.fields(gains_class(name)))

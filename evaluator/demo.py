@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import argparse
 
-import pandas as pd
+from typing import TYPE_CHECKING
 
-from controllers.registry import controller_names
-from evaluator.ego import InitialCondition
-from evaluator.kpi import compute_kpis
-from evaluator.standalone import run_standalone
 from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 DEMO_KPIS = ("max_abs_lateral_error", "rms_lateral_error", "max_abs_heading_error",
              "max_abs_steer", "rms_steer_rate", "steer_chattering_index")
@@ -34,6 +33,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def demo_table(vehicle_name: str, plant: str, speed: float, curvature: float, mu: float,
                duration: float) -> pd.DataFrame:
     """One KPI row per registered controller."""
+    import pandas as pd
+
+    from controllers.registry import controller_names
+    from evaluator.ego import InitialCondition
+    from evaluator.kpi import compute_kpis
+    from evaluator.standalone import run_standalone
+
     vehicle = vehicle_preset(vehicle_name)
     rows = {}
     for name in controller_names():

@@ -227,7 +227,7 @@ BAD_FILES = {
                           "speed_profiles.slow: a 'constant' profile needs 'speed'"),
     "exclude names nothing": (GOOD + "exclude: [{controller: ii}]\n",
                               "exclude[0].controller: 'ii' is not a value of the campaign's controller axis"),
-    "rates not whole": (GOOD + "rates: {control_dt: 0.015}\n", "rates: control_dt / sumo_dt"),
+    "rates not whole": (GOOD + "rates: {control_dt: 0.015}\n", "rates: sumo_dt / control_dt"),  # the default sumo_dt 0.1 s is no multiple of 0.015 s
     "duplicate key": (GOOD + "duration: 2.0\n", "line 5: duplicate key 'duration'"),
 }
 

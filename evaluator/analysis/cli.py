@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from evaluator.errors import ConfigError
 from evaluator.validation import MAX_FRICTION
 from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset, with_model_error
+
+if TYPE_CHECKING:
+    import numpy as np
 
 """Allowed friction: (low, high] [-]."""
 MAX_SPEEDS = 1000
@@ -118,7 +120,7 @@ def _format_polynomial(coefficients: tuple[float, ...]) -> str:
 
 
 def _stability_verdict(poles: np.ndarray) -> str:
-    return "stable" if np.all(poles.real < 0) else "UNSTABLE"
+    return "stable" if bool((poles.real < 0).all()) else "UNSTABLE"
 
 
 def run_analyze(args: argparse.Namespace) -> int:

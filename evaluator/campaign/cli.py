@@ -6,11 +6,11 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from evaluator.campaign.expand import campaign_hash, expand
-from evaluator.campaign.runner import run_campaign
-from evaluator.campaign.schema import CASE_KEYS, Campaign, campaign_schema, load_campaign
-from evaluator.campaign.store import write_atomic
+if TYPE_CHECKING:
+    from evaluator.campaign.schema import Campaign
+
 
 RESULTS_ROOT = Path("results")
 """Parent of the default output directory ``results/<campaign name>`` (relative to the
@@ -57,6 +57,10 @@ def default_out_dir(campaign: Campaign) -> Path:
 
 
 def campaign_command(args: argparse.Namespace) -> int:
+    from evaluator.campaign.expand import expand
+    from evaluator.campaign.runner import run_campaign
+    from evaluator.campaign.schema import load_campaign
+
     campaign = load_campaign(args.campaign)
     specs = expand(campaign)
     out_dir = args.out or default_out_dir(campaign)
@@ -86,6 +90,9 @@ def _build_report(out_dir: Path) -> None:
 
 
 def schema_command(args: argparse.Namespace) -> int:
+    from evaluator.campaign.schema import campaign_schema
+    from evaluator.campaign.store import write_atomic
+
     text = json.dumps(campaign_schema(), indent=2) + "\n"
     if args.out is None:
         sys.stdout.write(text)
@@ -96,6 +103,9 @@ def schema_command(args: argparse.Namespace) -> int:
 
 
 def validate_command(args: argparse.Namespace) -> int:
+    from evaluator.campaign.expand import campaign_hash, expand
+    from evaluator.campaign.schema import CASE_KEYS, load_campaign
+
     campaign = load_campaign(args.campaign)
     specs = expand(campaign)
     sizes = " x ".join(f"{len(getattr(campaign.axes, axis))} {axis}" for axis in CASE_KEYS

@@ -152,7 +152,7 @@ class SensingVariant:
 class Rates:
     """SUMO step, controller step and plant step [s]."""
 
-    sumo_dt: float = 0.01
+    sumo_dt: float = 0.1
     control_dt: float = 0.01
     plant_dt: float = 0.001
 

@@ -12,19 +12,11 @@ import sys
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
-import yaml
-
-from controllers.base import ControllerModel
-from evaluator.cosim.loop import RunConfig, run_cosim
-from controllers.registry import load_plugins, make_gains
 from evaluator.errors import ConfigError, EvaluatorError
+from evaluator.sensing.modes import SENSING_MODES
 from evaluator.validation import require_friction
-from evaluator.kpi import compute_kpis, run_kpis
-from evaluator.sensing.sensors import SENSING_MODES
-from evaluator.speed import parse_speed_profile
-from evaluator.trajectory import write_timeseries
+from evaluator.vehicle.model_codes import PLANT_MODELS
 from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset
-from evaluator.vehicle.plants import PLANT_MODELS
 
 FCD_FILE = "fcd.xml"
 VTYPES_FILE = "vtypes.add.xml"
@@ -46,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--duration", type=float, help="[s] (default: the scenario's)")
     run.add_argument("--offset", type=float, default=0.0, help="initial lateral offset [m], left positive")
     run.add_argument("--heading", type=float, default=0.0, help="initial heading error [rad]")
-    run.add_argument("--sumo-dt", type=float, default=0.01, help="SUMO step [s] (default %(default)s)")
+    run.add_argument("--sumo-dt", type=float, default=0.1, help="SUMO step [s] (default %(default)s)")
     run.add_argument("--control-dt", type=float, default=0.01, help="controller step [s] (default %(default)s)")
     run.add_argument("--plant-dt", type=float, default=0.001, help="plant step [s] (default %(default)s)")
     run.add_argument("--traffic-aware", action="store_true", help="also keep a safe gap to the SUMO leader (IDM)")
@@ -60,6 +52,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def parse_speed_option(text: str):
     """``--speed``: a number is a constant speed [m/s]; anything else a YAML profile mapping."""
+    import yaml
+
+    from evaluator.speed import parse_speed_profile
+
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError as error:
@@ -70,7 +66,13 @@ def parse_speed_option(text: str):
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from evaluator.scenario import load_scenario  # the scenario catalogue reads files: only when used
+    # Imported here so that `evaluate --help` needs neither numpy, numba nor pandas.
+    from controllers.base import ControllerModel
+    from controllers.registry import load_plugins, make_gains
+    from evaluator.cosim.loop import RunConfig, run_cosim
+    from evaluator.kpi import compute_kpis, run_kpis
+    from evaluator.scenario import load_scenario
+    from evaluator.trajectory import write_timeseries
 
     scenario = load_scenario(args.scenario)
     vehicle = vehicle_preset(args.vehicle)

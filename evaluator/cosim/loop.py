@@ -77,7 +77,7 @@ class RunConfig:
     sensing: str = "ideal"
     noise: SensorNoise = SensorNoise()
     seed: int = 0
-    sumo_dt: float = 0.01
+    sumo_dt: float = 0.1
     control_dt: float = 0.01
     plant_dt: float = 0.001
     duration: float | None = None

@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import PathPoint, wrap_angle
@@ -146,6 +145,8 @@ def _grid_heading(points: np.ndarray, grid: np.ndarray) -> np.ndarray:
 def _savitzky_golay(theta: np.ndarray, spacing: float, window: float) -> tuple[np.ndarray, np.ndarray]:
     """Smooth heading [rad] and curvature [1/m] of grid headings ``theta`` sampled every
     ``spacing`` [m]; order 2 over ``window`` [m]; padded with the end values."""
+    from scipy.signal import savgol_filter  # 1 s to import: only when a path is built
+
     half = max(1, round(0.5 * window / spacing))
     length = 2 * half + 1
     heading = savgol_filter(theta, length, 2, mode="nearest")

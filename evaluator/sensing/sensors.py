@@ -19,10 +19,10 @@ import numpy as np
 
 from controllers.base import ControllerModel, Measurement
 from evaluator.errors import ConfigError
+from evaluator.sensing.modes import SENSING_MODES
 from evaluator.validation import require_finite, require_non_negative, whole_ratio
 from evaluator.sensing.estimation import KalmanParams, SideslipKalmanFilter
 
-SENSING_MODES = ("ideal", "noisy", "estimated")
 
 
 @dataclass(frozen=True)

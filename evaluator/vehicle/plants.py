@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from evaluator.errors import ConfigError
+from evaluator.vehicle.model_codes import LINEAR, NONLINEAR, PLANT_MODELS, plant_model_code  # noqa: F401 (re-exported)
 from evaluator.vehicle.params import GRAVITY, VehicleParams
 from evaluator.vehicle.tyres import linear_axle_force, magic_formula_axle_force
 
@@ -35,9 +35,6 @@ from evaluator.vehicle.tyres import linear_axle_force, magic_formula_axle_force
 X, Y, PSI, VY, R = range(5)
 STATE_SIZE = 5
 
-# Plant model codes.
-LINEAR, NONLINEAR = 0, 1
-PLANT_MODELS = {"linear": LINEAR, "nonlinear": NONLINEAR}
 
 # Indices of the packed parameter vector.
 P_M, P_IZ, P_LF, P_LR, P_CF, P_CR, P_H, P_CF_SHAPE, P_EF, P_CR_SHAPE, P_ER = range(11)
@@ -46,14 +43,6 @@ LOW_SPEED = 1.0
 """Speed below which the kinematic model replaces the dynamic one [m/s]."""
 LOW_SPEED_RELAXATION = 0.05
 """Time constant of VY and R towards their kinematic values below LOW_SPEED [s]."""
-
-
-def plant_model_code(name: str) -> int:
-    """Model code for ``name`` ('linear' or 'nonlinear')."""
-    try:
-        return PLANT_MODELS[name]
-    except KeyError:
-        raise ConfigError(f"unknown plant model {name!r}; allowed: {', '.join(PLANT_MODELS)}") from None
 
 
 def pack_params(vehicle: VehicleParams) -> np.ndarray:
