@@ -1,13 +1,22 @@
-"""The friction-circle cap of the longitudinal acceleration against hand-computed values."""
+"""The friction-circle cap of the longitudinal acceleration against hand-computed values, and
+in a co-simulated braking manoeuvre against the stopping distance."""
 
+import dataclasses
 import math
 
 import pytest
 from hypothesis import given, strategies as st
 
+from controllers.base import ControllerModel
+from evaluator.cosim.loop import RunConfig, run_cosim
+from evaluator.kpi import compute_kpis
 from evaluator.longitudinal import friction_limited_acceleration
+from evaluator.scenario import load_scenario
+from evaluator.vehicle.params import vehicle_preset
 
 G = 9.81
+SEDAN = vehicle_preset("rajamani_sedan")
+NOMINAL = ControllerModel(SEDAN, 1.0)
 
 
 def test_cap_is_the_remainder_of_the_friction_circle():
@@ -33,3 +42,22 @@ def test_combined_acceleration_never_exceeds_mu_g_unless_ay_alone_does(ax, ay, m
         assert math.hypot(capped, ay) <= mu * G * (1.0 + 1e-12)
     else:
         assert capped == 0.0
+
+
+def test_traffic_aware_braking_on_ice_is_friction_limited_and_ends_in_a_collision(tmp_path):
+    # A car parked 63.45 m (bumper to bumper) ahead of an ego at 20 m/s: stopping needs
+    # 20^2 / (2 mu g) = 68.0 m on mu 0.3, so even braking at the limit from the start cannot
+    # avoid it; on mu 1 (20.4 m) the IDM stops the ego behind it.
+    routes = tmp_path / "traffic.rou.xml"
+    routes.write_text("""<routes><vType id="car" length="4.5" minGap="2.5" sigma="0"/>
+        <vehicle id="parked" type="car" depart="0" departPos="90" departLane="0" departSpeed="0">
+            <route edges="st1"/><stop lane="st1_0" endPos="90" duration="1000"/></vehicle></routes>""")
+    scenario = dataclasses.replace(load_scenario("straight"), route_files=(routes,))
+    runs = {mu: run_cosim(RunConfig(scenario=scenario, controller="ii", vehicle=SEDAN, controller_model=NOMINAL,
+                                    duration=15.0, traffic_aware=True, mu=mu)) for mu in (0.3, 1.0)}
+    icy, dry = (compute_kpis(runs[mu].timeseries) for mu in (0.3, 1.0))
+    assert runs[0.3].status == "collision", runs[0.3].message
+    assert icy["max_abs_longitudinal_acceleration"] == pytest.approx(0.3 * G, rel=1e-9)
+    assert icy["max_friction_utilisation"] <= 1.0 + 1e-9
+    assert runs[1.0].status == "ok" and runs[1.0].timeseries.vx.iloc[-1] < 0.01
+    assert 0.3 * G < dry["max_abs_longitudinal_acceleration"] < G

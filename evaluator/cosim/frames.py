@@ -15,6 +15,11 @@ def yaw_to_sumo_angle(yaw: float) -> float:
     return (90.0 - math.degrees(yaw)) % 360.0
 
 
+def sumo_angle_to_yaw(angle: float) -> float:
+    """Yaw [rad] of a compass angle [deg] (inverse of :func:`yaw_to_sumo_angle`, modulo 2 pi)."""
+    return math.radians(90.0 - angle)
+
+
 def cg_to_front_bumper(x: float, y: float, yaw: float, distance: float) -> tuple[float, float]:
     """Front bumper centre [m] of a vehicle whose centre of gravity is at (x, y) [m]."""
     return x + distance * math.cos(yaw), y + distance * math.sin(yaw)

@@ -45,7 +45,8 @@ COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_spe
 to collision with the leader (inf when not closing); sumo_residual [m] distance between SUMO's
 ego front bumper and the plant's; sumo_speed_residual [m/s] SUMO's ego speed minus the plant's;
 lane_departure 1 while the ego body crosses a border of the lane SUMO maps it on; collision 1
-in the step a collision involving the ego was registered."""
+in the step the ego's body overlapped another vehicle's or SUMO registered a collision of the
+ego (:class:`evaluator.cosim.session.EgoObservation`)."""
 
 
 @dataclass(frozen=True)
@@ -214,7 +215,7 @@ def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams) -> dict[
 def _check(row: dict[str, float], observation, limits: RunLimits) -> tuple[str, str]:
     t = row["t"]
     if row["collision"]:
-        return "collision", f"collision at t = {t:.2f} s"
+        return "collision", f"collision with {observation.collision_with} at t = {t:.2f} s"
     if not observation.lane_id:
         return "left_road", f"the ego is on no lane at t = {t:.2f} s (s = {row['s']:.1f} m)"
     if abs(row["lateral_error"]) > limits.max_lateral_error:

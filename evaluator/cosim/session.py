@@ -8,6 +8,12 @@ distance moved per step, so the ego type has ``speedFactor`` 2 and large acceler
 and speed mode 0; collisions of a moved vehicle are only registered with
 ``--collision.action warn``, and with ``--collision.mingap-factor 0`` only overlapping bodies
 count (SUMO's default also counts a gap below the follower's minGap). libsumo runs one simulation per process.
+
+SUMO registers a collision some steps after the bodies overlap (0.35 s measured) and its
+leader gap on junction lanes can stick; so each step the ego's body (the plant's pose) is
+also checked against the bodies of the vehicles within ``BODY_RANGE`` (a context
+subscription, :mod:`evaluator.cosim.bodies`): an overlap is a collision in that step, and the
+gap to a leader within range is the distance between the two bodies.
 """
 
 from __future__ import annotations
@@ -16,7 +22,8 @@ import math
 from pathlib import Path
 from typing import NamedTuple, Sequence
 
-from evaluator.cosim.frames import cg_to_front_bumper, yaw_to_sumo_angle
+from evaluator.cosim.bodies import Body, body_from_front, distance, overlap
+from evaluator.cosim.frames import cg_to_front_bumper, sumo_angle_to_yaw, yaw_to_sumo_angle
 from evaluator.errors import SimulationError, one_line
 from evaluator.vehicle.params import VehicleParams
 
@@ -25,6 +32,7 @@ EGO_TYPE = "ego_type"
 EGO_ROUTE = "ego_route"
 KEEP_ROUTE_EXACT = 3  # bit0: map onto the ego's route only; bit1: exact position, lateral offset included
 NEIGHBOUR_RANGE = 250.0  # leader / follower search distance [m]
+BODY_RANGE = 50.0  # vehicles whose front bumper is this close to the ego's are checked body to body [m]
 
 
 class EgoObservation(NamedTuple):
@@ -32,8 +40,10 @@ class EgoObservation(NamedTuple):
 
     x, y front bumper [m]; speed [m/s]; lane_id ('' when off the road);
     lane_offset lateral position in the lane [m]; lane_width [m]; gap_leader, gap_follower
-    bumper-to-bumper gaps [m] (nan: none within NEIGHBOUR_RANGE); leader_speed [m/s];
-    collision True if a collision involving the ego was registered in the step.
+    bumper-to-bumper gaps [m] (nan: none within NEIGHBOUR_RANGE), the leader's the distance
+    between the bodies when it is within BODY_RANGE; leader_speed [m/s]; collision True if
+    the ego's body overlaps another's or SUMO registered a collision involving the ego in the
+    step; collision_with the other vehicle's id ('' without a collision).
     """
 
     x: float
@@ -46,6 +56,7 @@ class EgoObservation(NamedTuple):
     leader_speed: float
     gap_follower: float
     collision: bool
+    collision_with: str
 
 
 class SumoSession:
@@ -68,6 +79,8 @@ class SumoSession:
         self._cg_to_front = 0.0
         self._ego_min_gap = 0.0
         self._lane_widths: dict[str, float] = {}
+        self._ego_size = (0.0, 0.0)
+        self._ego_body: Body | None = None
 
     def start(self) -> None:
         import libsumo
@@ -102,10 +115,14 @@ class SumoSession:
         sumo.vehicle.setLaneChangeMode(EGO_ID, 0)
         self._cg_to_front = vehicle.cg_to_front_bumper
         self._ego_min_gap = sumo.vehicletype.getMinGap(EGO_TYPE)
+        self._ego_size = (vehicle.length, vehicle.width)
+        sumo.vehicle.subscribeContext(EGO_ID, sumo.CMD_GET_VEHICLE_VARIABLE, BODY_RANGE,
+                                      [sumo.VAR_POSITION, sumo.VAR_ANGLE, sumo.VAR_LENGTH, sumo.VAR_WIDTH])
 
     def place_ego(self, x: float, y: float, yaw: float) -> None:
         """Move the ego so that its centre of gravity is at (x, y) [m] with yaw [rad]."""
         xf, yf = cg_to_front_bumper(x, y, yaw, self._cg_to_front)
+        self._ego_body = body_from_front(xf, yf, yaw, *self._ego_size)
         try:
             self._sumo.vehicle.moveToXY(EGO_ID, "", -1, xf, yf, yaw_to_sumo_angle(yaw), KEEP_ROUTE_EXACT)
         except Exception as error:
@@ -139,14 +156,28 @@ class SumoSession:
             gap_leader = leader_speed = math.nan
         follower = vehicle.getFollower(EGO_ID, NEIGHBOUR_RANGE)
         gap_follower = follower[1] + vehicle.getMinGap(follower[0]) if follower and follower[0] else math.nan
-        collision = any(EGO_ID in (c.collider, c.victim) for c in sumo.simulation.getCollisions())
+        partners = [c.victim if c.collider == EGO_ID else c.collider for c in sumo.simulation.getCollisions()
+                    if EGO_ID in (c.collider, c.victim)]
+        bodies = self._neighbour_bodies()
+        if self._ego_body is not None:
+            partners = sorted(name for name, body in bodies.items() if overlap(self._ego_body, body)) + partners
+            if leader and leader[0] in bodies:
+                gap_leader = distance(self._ego_body, bodies[leader[0]])
         if lane_id and lane_id not in self._lane_widths:
             self._lane_widths[lane_id] = sumo.lane.getWidth(lane_id)
         return EgoObservation(
             x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id,
             lane_offset=vehicle.getLateralLanePosition(EGO_ID) if lane_id else math.nan,
             lane_width=self._lane_widths[lane_id] if lane_id else math.nan,
-            gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=collision)
+            gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=bool(partners),
+            collision_with=partners[0] if partners else "")
+
+    def _neighbour_bodies(self) -> dict[str, Body]:
+        """The bodies of the vehicles within BODY_RANGE of the ego after the last step."""
+        position, angle, length, width = (self._sumo.VAR_POSITION, self._sumo.VAR_ANGLE, self._sumo.VAR_LENGTH,
+                                          self._sumo.VAR_WIDTH)
+        return {name: body_from_front(*values[position], sumo_angle_to_yaw(values[angle]), values[length], values[width])
+                for name, values in self._sumo.vehicle.getContextSubscriptionResults(EGO_ID).items() if name != EGO_ID}
 
     def close(self) -> None:
         if self._sumo is not None:
