@@ -63,15 +63,20 @@ def test_overlap_and_distance_agree_with_shapely(a, b):
         assert distance(a, b) == pytest.approx(pa.distance(pb), abs=1e-9)
 
 
+def parked_car_scenario(tmp_path, position):
+    """The straight scenario with a 4.5 m car parked on the ego's lane, front bumper at ``position`` [m]."""
+    routes = tmp_path / "traffic.rou.xml"
+    routes.write_text(f"""<routes><vType id="car" length="4.5" minGap="2.5" sigma="0"/>
+        <vehicle id="parked" type="car" depart="0" departPos="{position}" departLane="0" departSpeed="0">
+            <route edges="st1"/><stop lane="st1_0" endPos="{position}" duration="1000"/></vehicle></routes>""")
+    return dataclasses.replace(load_scenario("straight"), route_files=(routes,))
+
+
 def test_collision_is_reported_in_the_sync_step_the_bodies_first_overlap(tmp_path):
     # The ego drives at 20 m/s into a car parked with its front bumper at 300 m on the same
     # lane of a straight road: its rear bumper is at 295.5 m, so the bodies first overlap in
     # the first step the ego's front bumper (centre of gravity + Lf + front overhang) is past it.
-    routes = tmp_path / "traffic.rou.xml"
-    routes.write_text("""<routes><vType id="car" length="4.5" minGap="2.5" sigma="0"/>
-        <vehicle id="parked" type="car" depart="0" departPos="300" departLane="0" departSpeed="0">
-            <route edges="st1"/><stop lane="st1_0" endPos="300" duration="1000"/></vehicle></routes>""")
-    scenario = dataclasses.replace(load_scenario("straight"), route_files=(routes,))
+    scenario = parked_car_scenario(tmp_path, 300.0)
     result = run_cosim(RunConfig(scenario=scenario, controller="ii", vehicle=SEDAN,
                                  controller_model=ControllerModel(SEDAN, 1.0), duration=30.0))
     ts = result.timeseries

@@ -1,7 +1,6 @@
 """The friction-circle cap of the longitudinal acceleration against hand-computed values, and
 in a co-simulated braking manoeuvre against the stopping distance."""
 
-import dataclasses
 import math
 
 import pytest
@@ -11,8 +10,8 @@ from controllers.base import ControllerModel
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.kpi import compute_kpis
 from evaluator.longitudinal import friction_limited_acceleration
-from evaluator.scenario import load_scenario
 from evaluator.vehicle.params import vehicle_preset
+from test_bodies import parked_car_scenario
 
 G = 9.81
 SEDAN = vehicle_preset("rajamani_sedan")
@@ -48,11 +47,7 @@ def test_traffic_aware_braking_on_ice_is_friction_limited_and_ends_in_a_collisio
     # A car parked 63.45 m (bumper to bumper) ahead of an ego at 20 m/s: stopping needs
     # 20^2 / (2 mu g) = 68.0 m on mu 0.3, so even braking at the limit from the start cannot
     # avoid it; on mu 1 (20.4 m) the IDM stops the ego behind it.
-    routes = tmp_path / "traffic.rou.xml"
-    routes.write_text("""<routes><vType id="car" length="4.5" minGap="2.5" sigma="0"/>
-        <vehicle id="parked" type="car" depart="0" departPos="90" departLane="0" departSpeed="0">
-            <route edges="st1"/><stop lane="st1_0" endPos="90" duration="1000"/></vehicle></routes>""")
-    scenario = dataclasses.replace(load_scenario("straight"), route_files=(routes,))
+    scenario = parked_car_scenario(tmp_path, 90.0)
     runs = {mu: run_cosim(RunConfig(scenario=scenario, controller="ii", vehicle=SEDAN, controller_model=NOMINAL,
                                     duration=15.0, traffic_aware=True, mu=mu)) for mu in (0.3, 1.0)}
     icy, dry = (compute_kpis(runs[mu].timeseries) for mu in (0.3, 1.0))
