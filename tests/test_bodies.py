@@ -72,17 +72,21 @@ def parked_car_scenario(tmp_path, position):
     return dataclasses.replace(load_scenario("straight"), route_files=(routes,))
 
 
-def test_collision_is_reported_in_the_sync_step_the_bodies_first_overlap(tmp_path):
+@pytest.mark.parametrize("sumo_dt", [0.01, 0.1])
+def test_collision_is_reported_in_the_sync_step_the_bodies_first_overlap(tmp_path, sumo_dt):
     # The ego drives at 20 m/s into a car parked with its front bumper at 300 m on the same
-    # lane of a straight road: its rear bumper is at 295.5 m, so the bodies first overlap in
-    # the first step the ego's front bumper (centre of gravity + Lf + front overhang) is past it.
+    # lane of a straight road: its rear bumper is at 295.5 m, so the bodies first overlap at
+    # the first SUMO sync (every sumo_dt) at which the ego's front bumper (centre of gravity +
+    # Lf + front overhang) is past it; rows between syncs carry the last sync's columns.
     scenario = parked_car_scenario(tmp_path, 300.0)
-    result = run_cosim(RunConfig(scenario=scenario, controller="ii", vehicle=SEDAN,
+    result = run_cosim(RunConfig(scenario=scenario, controller="ii", vehicle=SEDAN, sumo_dt=sumo_dt,
                                  controller_model=ControllerModel(SEDAN, 1.0), duration=30.0))
     ts = result.timeseries
     front = ts.s.to_numpy() + SEDAN.cg_to_front_bumper
-    first = int(np.argmax(front > 295.5))
+    step = np.rint(ts.t.to_numpy() / sumo_dt)
+    sync = np.isclose(ts.t.to_numpy(), step * sumo_dt, atol=1e-9)
+    first = int(np.argmax(sync & (front > 295.5)))
     assert result.status == "collision" and "with parked" in result.message
     assert len(ts) == first + 1 and ts.collision.iloc[-1] == 1.0 and ts.collision.iloc[:-1].sum() == 0
-    assert ts.gap_leader.iloc[:-1].to_numpy() == pytest.approx(295.5 - front[:-1], abs=1e-6)
+    assert ts.gap_leader[sync].iloc[:-1].to_numpy() == pytest.approx(295.5 - front[sync][:-1], abs=1e-6)
     assert ts.gap_leader.iloc[-1] == 0.0
