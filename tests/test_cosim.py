@@ -169,6 +169,8 @@ def test_paper_controllers_on_paper_circuit_nominal_dry(record_property):
         label = controller + ("_ke1" if gains else "")
         errors[label] = (result.status, float(result.timeseries.lateral_error.abs().max()))
         record_property(f"{label}_max_abs_lateral_error_m", errors[label][1])
+        if controller in ("smc", "ii"):  # to the route's end within 5 cm: no lane departure (issue 11)
+            assert result.timeseries.lane_departure.max() == 0.0, label
     assert errors["smc"][0] == "ok" and errors["smc"][1] < 0.10
     assert errors["ii"][0] == "ok" and errors["ii"][1] < 0.10
     assert errors["pbc_pi"][0] in ("left_road", "diverged") and errors["pbc_pi"][1] > 0.25
@@ -181,6 +183,7 @@ def test_icy_patch_too_fast_leaves_the_lane_and_is_reported():
     for result in statuses.values():
         assert result.status in ("left_road", "diverged"), result.message
         assert len(result.timeseries) > 100
+        assert result.timeseries.lane_departure.max() == 1.0
         assert result.timeseries.mu.min() == pytest.approx(0.2)
     slow = run("icy_patch", controller="ii")
     assert slow.status == "ok", slow.message

@@ -29,6 +29,7 @@ from controllers.registry import create_controller
 from evaluator.cosim.frames import cg_to_front_bumper
 from evaluator.cosim.session import SumoSession
 from evaluator.ego import EgoVehicle, InitialCondition
+from evaluator.road.lane_departure import LaneDeparture
 from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
 from evaluator.errors import EvaluatorError
 from evaluator.sensing.sensors import SensorNoise, make_sensors
@@ -44,7 +45,8 @@ COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_spe
 """Units: gap_leader, gap_follower [m] bumper to bumper (nan: none within 250 m); ttc [s] time
 to collision with the leader (inf when not closing); sumo_residual [m] distance between SUMO's
 ego front bumper and the plant's; sumo_speed_residual [m/s] SUMO's ego speed minus the plant's;
-lane_departure 1 while the ego body crosses a border of the lane SUMO maps it on; collision 1
+lane_departure 1 while no lane of the route's edge holds the whole ego body
+(:mod:`evaluator.road.lane_departure`, from the plant's pose at the SUMO step); collision 1
 in the step the ego's body overlapped another vehicle's or SUMO registered a collision of the
 ego (:class:`evaluator.cosim.session.EgoObservation`)."""
 
@@ -149,9 +151,10 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         session.start()
         session.add_ego(scenario.route, scenario.start_lane, scenario.start_position + config.vehicle.cg_to_front_bumper,
                         config.vehicle, ego.vx)
+        departure = LaneDeparture(scenario.route_geometry(), scenario.lane_path(), config.vehicle)
         session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
         observation = session.step(ego.vx)
-        sync = _sync_columns(observation, ego, config.vehicle)
+        sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
         k = 0
         while True:
             t = k * tick
@@ -180,7 +183,7 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
             if k % sumo_every == 0:
                 session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
                 observation = session.step(ego.vx)
-                sync = _sync_columns(observation, ego, config.vehicle)
+                sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
             if k % 1000 == 0 and time.perf_counter() - started > config.limits.wall_time:
                 status, message = "timeout", f"wall-clock limit {config.limits.wall_time} s reached at t = {k * tick:.2f} s"
                 break
@@ -197,13 +200,12 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     return RunResult(status, message, frame, time.perf_counter() - started, t)
 
 
-def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams) -> dict[str, float]:
-    """Residuals, gaps and flags of the last SUMO step for the next log row."""
+def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams, departure: bool) -> dict[str, float]:
+    """Residuals, gaps and flags of the last SUMO step for the next log row (``departure``:
+    the lane-departure flag of the pose placed in SUMO)."""
     xf, yf = cg_to_front_bumper(ego.x[X], ego.x[Y], ego.x[PSI], vehicle.cg_to_front_bumper)
     closing = ego.vx - observation.leader_speed
     ttc = observation.gap_leader / closing if closing > 0 else math.inf
-    half_lane = 0.5 * observation.lane_width
-    departure = abs(observation.lane_offset) + 0.5 * vehicle.width > half_lane if observation.lane_id else True
     return {
         "gap_leader": observation.gap_leader, "gap_follower": observation.gap_follower, "ttc": ttc,
         "sumo_residual": math.hypot(observation.x - xf, observation.y - yf),

@@ -13,6 +13,7 @@ is not used here.
 
 from __future__ import annotations
 
+import bisect
 import math
 import xml.sax
 from dataclasses import dataclass
@@ -150,8 +151,10 @@ def _route_lane_objects(net: sumolib.net.Net, edges: Sequence[str], start_lane: 
 @dataclass(frozen=True)
 class RouteLane:
     """One lane of a route: its id, its edge, whether it is an internal junction lane, where
-    it starts along the route's polyline (``start`` [m]), its polyline length [m] and its
-    length as SUMO counts lane positions (``sumo_length`` [m])."""
+    it starts along the route's polyline (``start`` [m]), its polyline length [m], its
+    length as SUMO counts lane positions (``sumo_length`` [m]) and the lateral offsets [m]
+    (left positive, right to left) of the borders of its edge's lanes from this lane's
+    centre (``borders``; an internal lane has only its own two)."""
 
     lane_id: str
     edge_id: str
@@ -159,6 +162,7 @@ class RouteLane:
     start: float
     length: float
     sumo_length: float
+    borders: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -193,6 +197,12 @@ class RouteGeometry:
         return tuple((lane.start, lane.start + lane.length) for lane in self.lanes
                      if lane.edge_id == edge_id and not lane.internal)
 
+    def lane_at(self, route_s: float) -> RouteLane:
+        """The lane of the route at route arc length ``route_s`` [m] (the first or last lane
+        beyond the ends; in a gap between two shapes, the lane before it)."""
+        starts = [lane.start for lane in self.lanes]
+        return self.lanes[max(0, bisect.bisect_right(starts, route_s) - 1)]
+
     def route_s_of_start(self, position: float) -> float:
         """Route arc length [m] of the SUMO lane position ``position`` [m] on the first lane."""
         first = self.lanes[0]
@@ -210,6 +220,20 @@ def _shape(lane) -> list[tuple[float, float]]:
         if not shape or math.dist(shape[-1], (x, y)) >= JOIN_TOLERANCE:
             shape.append((float(x), float(y)))
     return shape
+
+
+def _lane_borders(lane) -> tuple[float, ...]:
+    """Offsets [m] of the borders of ``lane``'s edge's lanes from its centre, right to left
+    (lane index 0 is the rightmost; an internal lane: its own two borders)."""
+    width = float(lane.getWidth())
+    if lane.getEdge().getFunction() == "internal":
+        return (-0.5 * width, 0.5 * width)
+    widths = [float(other.getWidth()) for other in lane.getEdge().getLanes()]
+    right = -sum(widths[:lane.getIndex()]) - 0.5 * width
+    borders = [right]
+    for w in widths:
+        borders.append(borders[-1] + w)
+    return tuple(borders)
 
 
 def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, where: str) -> RouteGeometry:
@@ -236,7 +260,8 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
             points.append(point)
         lanes.append(RouteLane(lane_id=lane.getID(), edge_id=lane.getEdge().getID(),
                                internal=lane.getEdge().getFunction() == "internal", start=start,
-                               length=s - start, sumo_length=float(lane.getLength())))
+                               length=s - start, sumo_length=float(lane.getLength()),
+                               borders=_lane_borders(lane)))
         previous = lane
     return RouteGeometry(edges=tuple(edges), start_lane=start_lane, lanes=tuple(lanes), joins=tuple(joins),
                          points=tuple(points))

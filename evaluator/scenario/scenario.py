@@ -198,12 +198,22 @@ class Scenario:
         return self._cached("geometry", lambda: route_geometry(self.network(), self.route, self.start_lane,
                                                                  f"{self.file}: ego"))
 
+    def lane_path(self) -> PolylinePath:
+        """The reference path along the centre of the ego route's lanes (no lateral offset)."""
+        def build() -> PolylinePath:
+            try:
+                return route_reference_path(self.route_geometry(), curvature_window=self.curvature_window)
+            except ConfigError as error:
+                raise ScenarioError(f"{self.file}: {error}") from None
+        return self._cached("lane_path", build)
+
     def reference_path(self) -> PolylinePath:
         """The reference path along the ego route (lateral offset applied)."""
         def build() -> PolylinePath:
+            if self.lateral_offset is None:
+                return self.lane_path()
             try:
-                return route_reference_path(self.route_geometry(), lateral_offset=self.lateral_offset,
-                                            curvature_window=self.curvature_window)
+                return self.lane_path().with_offset(self.lateral_offset)
             except ConfigError as error:
                 raise ScenarioError(f"{self.file}: {error}") from None
         return self._cached("path", build)
