@@ -14,12 +14,14 @@ from evaluator.cli import main
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.ego import InitialCondition
 from evaluator.errors import EvaluatorError
-from evaluator.scenario import load_scenario, scenario_names
+from evaluator.scenario import load_scenario
 from evaluator.sensing.sensors import SensorNoise
 from evaluator.speed import parse_speed_profile
 from evaluator.standalone import run_standalone
 from evaluator.vehicle.actuator import ActuatorParams
 from evaluator.vehicle.params import vehicle_preset
+
+from conftest import CATALOGUE
 
 SEDAN = vehicle_preset("rajamani_sedan")
 NOMINAL = ControllerModel(SEDAN, 1.0)
@@ -41,7 +43,7 @@ def with_traffic(tmp_path, scenario_name, xml_body, **changes):
     return dataclasses.replace(load_scenario(scenario_name), route_files=(routes,), **changes)
 
 
-@pytest.mark.parametrize("name", scenario_names())
+@pytest.mark.parametrize("name", CATALOGUE)
 def test_ego_is_where_the_plant_says_on_every_scenario(name):
     scenario = load_scenario(name)
     duration = 20.0 if name == "highway_curves" else None

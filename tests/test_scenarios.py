@@ -17,13 +17,15 @@ from evaluator.scenario.build import build_network, network_matches_sources
 from evaluator.scenario.check import check_scenario
 from evaluator.scenario.scenario import catalogue_root
 
+from conftest import CATALOGUE
+
 DATA = Path(__file__).parent / "data"
-CATALOGUE = ("double_lane_change", "highway_curves", "icy_patch", "paper_circuit", "straight", "urban_junction")
 G = 9.81
 
 
 def test_the_catalogue_holds_the_six_scenarios():
-    assert tuple(scenario_names()) == CATALOGUE
+    # a subset: scenarios a user adds to a checkout's sumo_nets/ do not break this test
+    assert set(CATALOGUE) <= set(scenario_names(catalogue_root()))
 
 
 @pytest.mark.parametrize("name", CATALOGUE)

@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from evaluator.resources import campaign_file
+
 if TYPE_CHECKING:
     from evaluator.campaign.schema import Campaign
-
 
 RESULTS_ROOT = Path("results")
 """Parent of the default output directory ``results/<campaign name>`` (relative to the
@@ -33,7 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("campaign", help="run a campaign file (the same as `evaluate CAMPAIGN.yaml`)",
                                 description="Run the runs of a campaign that the output directory has no record "
                                             "of, then write the report.")
-    run.add_argument("campaign", type=Path, help="campaign file (YAML)")
+    run.add_argument("campaign", type=Path, help="campaign file (YAML), or the name of a shipped campaign (quick, "
+                                                 "paper_comparison, friction_speed)")
     run.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default {RESULTS_ROOT}/<campaign name>)")
     run.add_argument("--jobs", type=_jobs, metavar="N", help="worker processes (default: the campaign's, else all cores)")
     run.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler")
@@ -44,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     schema.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: standard output)")
     schema.set_defaults(handler=schema_command)
     validate = subparsers.add_parser("validate", help="check a campaign file and count its runs")
-    validate.add_argument("campaign", type=Path)
+    validate.add_argument("campaign", type=Path, help="campaign file (YAML) or the name of a shipped campaign")
     validate.set_defaults(handler=validate_command)
     report = subparsers.add_parser("report", help="rebuild the tables, figures and report.md of an output directory")
     report.add_argument("out_dir", type=Path)
@@ -61,7 +63,7 @@ def campaign_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.runner import run_campaign
     from evaluator.campaign.schema import load_campaign
 
-    campaign = load_campaign(args.campaign)
+    campaign = load_campaign(campaign_file(args.campaign))
     specs = expand(campaign)
     out_dir = args.out or default_out_dir(campaign)
     outcome = run_campaign(campaign, specs, out_dir, jobs=args.jobs, scheduler=args.scheduler,
@@ -106,7 +108,7 @@ def validate_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.expand import campaign_hash, expand
     from evaluator.campaign.schema import CASE_KEYS, load_campaign
 
-    campaign = load_campaign(args.campaign)
+    campaign = load_campaign(campaign_file(args.campaign))
     specs = expand(campaign)
     sizes = " x ".join(f"{len(getattr(campaign.axes, axis))} {axis}" for axis in CASE_KEYS
                        if len(getattr(campaign.axes, axis)) > 1)

@@ -39,6 +39,7 @@ from evaluator.campaign.expand import RunSpec
 from evaluator.campaign.schema import Campaign
 from evaluator.campaign.store import ResultStore
 from evaluator.errors import SimulationError
+from evaluator.extras import require
 
 KPIS_REWRITE_INTERVAL = 1.0
 """Shortest time between two rewrites of ``kpis.csv`` during a campaign [s] (the records are
@@ -163,8 +164,8 @@ class DaskCluster:
         self._futures: list = []
 
     def __enter__(self) -> "DaskCluster":
-        from dask.distributed import Client, LocalCluster
-
+        distributed = require("dask.distributed", "dask", "running on Dask (--scheduler, execution.mode: dask)")
+        Client, LocalCluster = distributed.Client, distributed.LocalCluster
         if self.scheduler is None:
             self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                          dashboard_address=None)

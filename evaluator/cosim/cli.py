@@ -55,10 +55,11 @@ def parse_speed_option(text: str):
     import yaml
 
     from evaluator.speed import parse_speed_profile
+    from evaluator.yamlfile import load_yaml
 
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as error:
+        value = load_yaml(text)
+    except (yaml.YAMLError, ConfigError) as error:
         raise ConfigError(f"--speed: not a number or a YAML mapping: {' '.join(str(error).split())}") from None
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         value = {"type": "constant", "speed": value}

@@ -14,12 +14,13 @@ CHECK_OUT = Path("results") / "scenario_check"
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     listing = subparsers.add_parser("scenarios", help="list the scenario catalogue (length, curvature, traffic)")
-    listing.add_argument("--root", type=Path, help="scenario folder to list (default: the shipped sumo_nets/)")
+    listing.add_argument("--root", type=Path, help="scenario folder to list (default: every folder searched: "
+                                                  "LATEVAL_SCENARIOS, ./sumo_nets, the shipped catalogue)")
     listing.set_defaults(handler=run_list)
 
     scenario = subparsers.add_parser("scenario", help="build, check or add road scenarios")
     actions = scenario.add_subparsers(dest="scenario_command", metavar="ACTION", required=True)
-    root_help = "folder holding the scenarios (default: the shipped sumo_nets/)"
+    root_help = "folder holding the scenarios (default: LATEVAL_SCENARIOS, ./sumo_nets, the shipped catalogue)"
 
     build = actions.add_parser("build", help="rebuild a scenario's network from its sources with netconvert")
     build.add_argument("name", help="scenario name, folder or scenario.yaml")
@@ -56,28 +57,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     new.add_argument("--duration", type=float, help="run duration [s] (default: until the end of the route)")
     new.add_argument("--traffic", nargs="+", type=Path, default=[], metavar="ROU", help="SUMO route files to copy")
     new.add_argument("--description", help="one or more sentences for scenario.yaml")
-    new.add_argument("--root", type=Path, help="where to create the folder (default: the shipped sumo_nets/)")
+    new.add_argument("--dest", "--root", dest="dest", type=Path, default=None,
+                     help="folder to create the scenario in (default: ./sumo_nets of the working directory)")
     new.set_defaults(handler=run_new)
 
 
-def _root(args: argparse.Namespace) -> Path:
-    from evaluator.scenario.scenario import catalogue_root
-
-    return args.root if args.root is not None else catalogue_root()
-
-
 def run_list(args: argparse.Namespace) -> int:
-    from evaluator.scenario.scenario import load_scenario, scenario_names
+    from evaluator.scenario.scenario import load_scenario, scenario_index, scenario_names, scenario_roots
 
-    root = _root(args)
-    names = scenario_names(root)
-    if not names:
-        raise ScenarioError(f"no scenarios in {root} (folders with a scenario.yaml)")
+    roots = (args.root,) if args.root is not None else scenario_roots()
+    index = {name: args.root / name for name in scenario_names(args.root)} if args.root is not None \
+        else scenario_index()
+    if not index:
+        raise ScenarioError(f"no scenarios in {', '.join(str(root) for root in roots)} (folders with a scenario.yaml)")
     rows = [("name", "length [m]", "curvature [1/m]", "traffic", "description")]
     broken = 0
-    for name in names:
+    for name, folder in index.items():
         try:
-            scenario = load_scenario(name, root)
+            scenario = load_scenario(folder)
             path = scenario.reference_path()
             rows.append((name, f"{path.length:.0f}", f"{path.curvature.min():+.4f} .. {path.curvature.max():+.4f}",
                          str(scenario.traffic()), _first_sentence(scenario.description)))
@@ -87,6 +84,7 @@ def run_list(args: argparse.Namespace) -> int:
     widths = [max(len(row[i]) for row in rows) for i in range(4)]
     for row in rows:
         print("  ".join(cell.ljust(width) for cell, width in zip(row, widths)) + "  " + row[4])
+    print(f"searched: {', '.join(str(root) for root in roots)}")
     return 1 if broken else 0
 
 
@@ -99,7 +97,7 @@ def run_build(args: argparse.Namespace) -> int:
     from evaluator.scenario.build import build_network
     from evaluator.scenario.scenario import load_scenario
 
-    scenario = load_scenario(args.name, _root(args))
+    scenario = load_scenario(args.name, args.root)
     net_file = build_network(scenario)
     print(f"built {net_file}")
     return 0
@@ -109,7 +107,7 @@ def run_check(args: argparse.Namespace) -> int:
     from evaluator.scenario.check import FRICTION_UTILISATION, MAX_LATERAL_ACCELERATION, check_scenario, write_check_report
     from evaluator.scenario.scenario import load_scenario
 
-    scenario = load_scenario(args.name, _root(args))
+    scenario = load_scenario(args.name, args.root)
     report = check_scenario(
         scenario,
         max_lateral_acceleration=MAX_LATERAL_ACCELERATION if args.max_lateral_acceleration is None
@@ -130,7 +128,10 @@ def run_new(args: argparse.Namespace) -> int:
     ego = EgoInput(route=tuple(args.route), from_edge=args.from_edge, to_edge=args.to_edge,
                    start_lane=args.start_lane, start_position=args.start_position, speed=args.speed,
                    duration=args.duration)
-    scenario, report = new_scenario(args.name, road, ego, root=_root(args), traffic=tuple(args.traffic),
+    from evaluator.scenario.scenario import USER_FOLDER
+
+    dest = args.dest if args.dest is not None else USER_FOLDER
+    scenario, report = new_scenario(args.name, road, ego, root=dest, traffic=tuple(args.traffic),
                                     description=args.description)
     print(report.to_markdown(), end="")
     print(f"created {scenario.folder} (scenario.yaml, {scenario.net_file.name}, check.md, check.png)")

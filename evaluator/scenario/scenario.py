@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import os
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,10 +47,12 @@ from typing import Any, Mapping, Sequence
 import yaml
 
 from evaluator.errors import ConfigError, ScenarioError
+from evaluator.resources import catalogue_root
 from evaluator.road.reference_path import LateralOffset, PolylinePath
 from evaluator.road.sumo_route import RouteGeometry, read_network, route_geometry, route_reference_path
 from evaluator.speed import SpeedProfile, parse_speed_profile
 from evaluator.validation import MAX_FRICTION
+from evaluator.yamlfile import load_yaml, yaml_problem
 
 SCENARIO_FILE = "scenario.yaml"
 SOURCE_KINDS = {
@@ -66,17 +69,50 @@ _TOP_KEYS = {"description", "network", "sources", "traffic", "ego", "end", "spee
 _REQUIRED_TOP_KEYS = {"description", "network", "ego", "end", "speed_profile"}
 
 
-def catalogue_root() -> Path:
-    """The shipped catalogue, ``sumo_nets/`` beside the ``evaluator`` package."""
-    return Path(__file__).resolve().parents[2] / "sumo_nets"
+SCENARIOS_ENV = "LATEVAL_SCENARIOS"
+"""Environment variable: folders of user scenarios (each like ``sumo_nets/``), separated by
+``os.pathsep``, searched before the catalogue."""
+USER_FOLDER = Path("sumo_nets")
+"""The working directory's scenario folder (where ``evaluate scenario new`` writes)."""
 
 
-def scenario_names(root: Path | None = None) -> list[str]:
-    """Names (folder names) of the scenarios under ``root`` (default: the catalogue), sorted."""
-    root = catalogue_root() if root is None else Path(root)
+def scenario_roots(search: Sequence[str | Path] = ()) -> tuple[Path, ...]:
+    """The folders a scenario name is looked up in, first match first: ``search`` (a
+    campaign's ``scenario_paths``), the folders of ``LATEVAL_SCENARIOS``, ``./sumo_nets`` of
+    the working directory, the shipped catalogue; each once, missing ones left out."""
+    roots = [Path(folder) for folder in search]
+    for entry in os.environ.get(SCENARIOS_ENV, "").split(os.pathsep):
+        if entry and not Path(entry).is_dir():
+            raise ScenarioError(f"{SCENARIOS_ENV}: {entry} is not a folder; allowed: folders of scenario "
+                                f"folders, separated by {os.pathsep!r}")
+        roots += [Path(entry)] if entry else []
+    unique: dict[Path, Path] = {}
+    for root in (*roots, USER_FOLDER, catalogue_root()):
+        if root.is_dir():
+            unique.setdefault(root.resolve(), root)
+    return tuple(unique.values())
+
+
+def _names_in(root: Path) -> list[str]:
     if not root.is_dir():
         return []
     return sorted(folder.name for folder in root.iterdir() if (folder / SCENARIO_FILE).is_file())
+
+
+def scenario_index(search: Sequence[str | Path] = ()) -> dict[str, Path]:
+    """Scenario name -> its folder, over :func:`scenario_roots` (a name in an earlier root
+    hides the same name in later ones), sorted by name."""
+    index: dict[str, Path] = {}
+    for root in scenario_roots(search):
+        for name in _names_in(root):
+            index.setdefault(name, root / name)
+    return dict(sorted(index.items()))
+
+
+def scenario_names(root: Path | None = None, search: Sequence[str | Path] = ()) -> list[str]:
+    """Names (folder names) of the scenarios under ``root``, or, without it, of every
+    scenario found on :func:`scenario_roots`, sorted."""
+    return _names_in(Path(root)) if root is not None else list(scenario_index(search))
 
 
 @dataclass(frozen=True)
@@ -492,30 +528,32 @@ def _parse_sumo_options(spec: Any, where: str) -> tuple[str, ...]:
     return options
 
 
-def _scenario_file(name_or_path: str | Path, root: Path | None) -> Path:
+def _scenario_file(name_or_path: str | Path, root: Path | None, search: Sequence[str | Path]) -> Path:
     candidate = Path(name_or_path)
     if candidate.is_file():
         return candidate
     if (candidate / SCENARIO_FILE).is_file():
         return candidate / SCENARIO_FILE
-    root = catalogue_root() if root is None else Path(root)
-    if isinstance(name_or_path, str) and "/" not in name_or_path and (root / name_or_path / SCENARIO_FILE).is_file():
-        return root / name_or_path / SCENARIO_FILE
-    known = ", ".join(scenario_names(root)) or "none"
-    raise ScenarioError(f"unknown scenario {str(name_or_path)!r}: no {SCENARIO_FILE} there; scenarios in {root}: {known}")
+    if isinstance(name_or_path, str) and "/" not in name_or_path:
+        folder = Path(root) / name_or_path if root is not None else scenario_index(search).get(name_or_path)
+        if folder is not None and (folder / SCENARIO_FILE).is_file():
+            return folder / SCENARIO_FILE
+    where = str(root) if root is not None else ", ".join(str(r) for r in scenario_roots(search))
+    known = ", ".join(scenario_names(root, search)) or "none"
+    raise ScenarioError(f"unknown scenario {str(name_or_path)!r}: no {SCENARIO_FILE} there; scenarios in {where}: {known}")
 
 
-def load_scenario(name_or_path: str | Path, root: Path | None = None) -> Scenario:
-    """Load a scenario by catalogue name (a folder under ``root``, default the catalogue), by
-    folder or by the path of its ``scenario.yaml``."""
-    file = _scenario_file(name_or_path, root).resolve()
+def load_scenario(name_or_path: str | Path, root: Path | None = None, search: Sequence[str | Path] = ()) -> Scenario:
+    """Load a scenario by name (a folder under ``root``, or without it the first found on
+    :func:`scenario_roots` of ``search``), by folder or by the path of its ``scenario.yaml``."""
+    file = _scenario_file(name_or_path, root, search).resolve()
     folder = file.parent
     try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
+        data = load_yaml(file.read_text(encoding="utf-8"))
     except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(f"{file}: not valid YAML{at}: {getattr(error, 'problem', None) or error}") from None
+        raise ScenarioError(f"{file}: {yaml_problem(error)}") from None
+    except ConfigError as error:
+        raise ScenarioError(f"{file}: {error}") from None
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(f"{file}: cannot be read: {error}") from None
     where = str(file)
