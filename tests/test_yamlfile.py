@@ -50,3 +50,18 @@ def test_scenario_yaml_and_the_speed_option_accept_exponents(tmp_path):
     file.write_text(file.read_text() + "end: {duration: 5}\n")
     with pytest.raises(ScenarioError, match=r"scenario.yaml: line \d+: duplicate key 'end'$"):
         load_scenario(folder)
+
+
+def test_a_campaign_with_exponents_is_the_campaign_with_decimals(tmp_path):
+    from evaluator.campaign.expand import campaign_hash, expand
+    from evaluator.campaign.schema import load_campaign
+
+    text = ("name: c\nscenarios: [straight]\ncontrollers: [smc]\nduration: DURATION\n"
+            "friction: {table: {wet: MU}}\nspeed_profiles: {fast: {type: constant, speed: SPEED}}\n")
+    hashes = []
+    for name, numbers in (("exponents", ("1e1", "7e-1", "2.5e+1")), ("decimals", ("10.0", "0.7", "25.0")),
+                          ("longer", ("2e1", "7e-1", "2.5e+1"))):
+        file = tmp_path / f"{name}.yaml"
+        file.write_text(text.replace("DURATION", numbers[0]).replace("MU", numbers[1]).replace("SPEED", numbers[2]))
+        hashes.append(campaign_hash(expand(load_campaign(file))))
+    assert hashes[0] == hashes[1] != hashes[2]

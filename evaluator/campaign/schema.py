@@ -33,6 +33,7 @@ from evaluator.speed import PROFILE_TYPES, SpeedProfile, parse_speed_profile
 from evaluator.vehicle.actuator import DEFAULT_TIME_CONSTANT, ActuatorParams
 from evaluator.vehicle.params import DEFAULT_VEHICLE, MODEL_ERROR_FIELDS, PRESETS, MagicFormulaShape, VehicleParams
 from evaluator.vehicle.plants import PLANT_MODELS
+from evaluator.yamlfile import load_yaml
 
 SCENARIO_OWN = "scenario"
 """The value that selects the scenario's own friction zones or speed profile."""
@@ -428,29 +429,13 @@ def campaign_schema() -> dict[str, Any]:
 # ------------------------------------------------------------------------------ loading
 
 
-class _Loader(yaml.SafeLoader):
-    """YAML loader that rejects duplicate keys and keys that are not strings."""
-
-    def construct_mapping(self, node, deep=False):
-        self.flatten_mapping(node)
-        seen = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if not isinstance(key, str):
-                raise ConfigError(f"line {key_node.start_mark.line + 1}: key {key!r} is not a string; quote it")
-            if key in seen:
-                raise ConfigError(f"line {key_node.start_mark.line + 1}: duplicate key {key!r}")
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
 def _read_yaml(file: Path) -> Any:
     try:
         text = file.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise ConfigError(f"{file}: cannot be read: {error}") from None
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+        return load_yaml(text)
     except ConfigError as error:
         raise ConfigError(f"{file}: {error}") from None
     except yaml.YAMLError as error:
