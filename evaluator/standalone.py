@@ -8,57 +8,51 @@ are listed in :data:`evaluator.trajectory.BASE_COLUMNS` plus ``ctrl_*`` diagnost
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from dataclasses import dataclass
+from typing import Any
 
-import numpy as np
 import pandas as pd
 
-from controllers.base import ControllerModel
-from controllers.registry import create_controller
-from evaluator.ego import EgoVehicle, InitialCondition
-from evaluator.validation import require_friction, require_positive, whole_ratio
+from evaluator import defaults
+from evaluator.ego import InitialCondition
 from evaluator.road.analytic import CirclePath, StraightPath
-from evaluator.sensing.sensors import SensorNoise, make_sensors
+from evaluator.run_setup import ControlSetup
 from evaluator.speed import SpeedProfile
 from evaluator.trajectory import TrajectoryRecorder
-from evaluator.vehicle.actuator import ActuatorParams
-from evaluator.vehicle.params import VehicleParams
+from evaluator.validation import require_friction, require_positive, whole_ratio
 
 
-def run_standalone(*, controller: str, vehicle: VehicleParams, gains: Mapping[str, Any] | None = None,
-                   controller_model: ControllerModel | None = None, plant: str = "nonlinear",
-                   actuator: ActuatorParams | None = None, curvature: float = 0.0, speed: float = 20.0,
-                   mu: float = 1.0, duration: float = 10.0,
-                   initial: InitialCondition = InitialCondition(), sensing: str = "ideal",
-                   noise: SensorNoise = SensorNoise(), seed: int = 0, plant_dt: float = 0.001,
-                   control_dt: float = 0.01) -> pd.DataFrame:
-    """Run ``controller`` for ``duration`` [s] at ``speed`` [m/s] on a road of ``curvature``
-    [1/m] (0: straight) with friction ``mu``.
+@dataclass(frozen=True, kw_only=True)
+class StandaloneRun(ControlSetup):
+    """A SUMO-free run: the ego's :class:`~evaluator.run_setup.ControlSetup` on a road of
+    ``curvature`` [1/m] (0: straight) with friction ``mu`` [-], at a constant ``speed`` [m/s]
+    for ``duration`` [s], starting at ``initial``. The controller's model defaults to the true
+    vehicle at ``mu``; the actuator to the vehicle's own limits with the default lag."""
 
-    ``controller_model`` is the controller's model of the car (default: the true vehicle and
-    friction); ``actuator`` defaults to the vehicle's own limits with the default lag.
-    """
-    require_friction("SUMO-free run", mu=mu)
-    require_positive("SUMO-free run", speed=speed, duration=duration)
-    steps = whole_ratio(duration, control_dt, "duration / controller step")
-    model = controller_model or ControllerModel(vehicle, mu)
-    road_length = initial.s + speed * duration + 100.0
-    path = CirclePath(curvature, road_length) if curvature else StraightPath(road_length)
-    rng = np.random.default_rng(seed)
-    ego = EgoVehicle(
-        vehicle=vehicle, plant_model=plant, actuator=actuator or ActuatorParams.for_vehicle(vehicle),
-        controller=create_controller(controller, model, dict(gains or {})),
-        sensors=make_sensors(sensing, noise, rng, control_dt, model),
-        path=path, friction=lambda s: mu,
-        speed=SpeedProfile(type="constant", speed=speed).follower(path),
-        plant_dt=plant_dt, control_dt=control_dt, initial=initial,
-    )
+    curvature: float = 0.0
+    speed: float = defaults.STANDALONE_SPEED
+    mu: float = defaults.ROAD_MU
+    duration: float = defaults.STANDALONE_DURATION
+    initial: InitialCondition = InitialCondition()
+
+
+def run_standalone(**fields: Any) -> pd.DataFrame:
+    """Run ``StandaloneRun(**fields)`` (keywords: the fields of :class:`StandaloneRun`) and
+    return its time series."""
+    run = StandaloneRun(**fields)
+    require_friction("SUMO-free run", mu=run.mu)
+    require_positive("SUMO-free run", speed=run.speed, duration=run.duration)
+    steps = whole_ratio(run.duration, run.control_dt, "duration / controller step")
+    road_length = run.initial.s + run.speed * run.duration + 100.0
+    path = CirclePath(run.curvature, road_length) if run.curvature else StraightPath(road_length)
+    ego = run.ego(path=path, friction=lambda s: run.mu,
+                  speed=SpeedProfile(type="constant", speed=run.speed).follower(path), initial=run.initial, mu=run.mu)
     recorder = TrajectoryRecorder(ego.columns)
     for k in range(steps + 1):
-        t = k * control_dt
+        t = k * run.control_dt
         recorder.append(ego.sense_and_control(t))
         if k < steps:
-            ego.advance(t, control_dt)
+            ego.advance(t, run.control_dt)
             if ego.diverged:
                 break
     return recorder.to_frame()

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 from evaluator.resources import campaign_file
 
 if TYPE_CHECKING:
-    from evaluator.campaign.schema import Campaign
+    from evaluator.campaign.values import Campaign
 
 RESULTS_ROOT = Path("results")
 """Parent of the default output directory ``results/<campaign name>`` (relative to the
@@ -106,7 +106,8 @@ def schema_command(args: argparse.Namespace) -> int:
 
 def validate_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.expand import campaign_hash, expand
-    from evaluator.campaign.schema import CASE_KEYS, load_campaign
+    from evaluator.campaign.axes import CASE_KEYS
+    from evaluator.campaign.schema import load_campaign
 
     campaign = load_campaign(campaign_file(args.campaign))
     specs = expand(campaign)

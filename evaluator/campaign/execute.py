@@ -8,7 +8,6 @@ on. Its time series goes to ``timeseries/<run_id>.csv.gz`` (atomically, with a s
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from pathlib import Path
@@ -16,11 +15,11 @@ from typing import Any
 
 from controllers.base import ControllerModel
 from controllers.registry import load_plugins
+from evaluator.campaign.axes import AXES
 from evaluator.campaign.expand import RunSpec
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.errors import one_line
 from evaluator.kpi import KPIS, compute_kpis, run_kpis
-from evaluator.scenario import Scenario, load_scenario
 from evaluator.trajectory import write_timeseries
 from evaluator.vehicle.params import vehicle_preset, with_model_error
 
@@ -33,29 +32,22 @@ def timeseries_path(out_dir: str | Path, run_id: str) -> Path:
     return Path(out_dir) / TIMESERIES_DIR / f"{run_id}{TIMESERIES_SUFFIX}"
 
 
-@functools.lru_cache(maxsize=16)
-def _scenario(source: str) -> Scenario:
-    """The scenario at ``source``, loaded once per process (it keeps its network and
-    reference path, which are the expensive parts)."""
-    return load_scenario(source)
-
-
 def run_config(spec: RunSpec) -> RunConfig:
-    """The co-simulation configuration of ``spec``: the truth vehicle for the plant, the
-    controller's model with the spec's parameter errors and friction, no FCD output."""
-    case, settings = spec.case, spec.settings
+    """The co-simulation configuration of ``spec``: the fields each axis sets
+    (:attr:`~evaluator.campaign.axes.AxisDef.run_fields`) and the shared settings set
+    (:meth:`~evaluator.campaign.values.RunSettings.run_fields`), plus the car, which three axes
+    combine: the plant's truth is the vehicle preset with the plant variant's tyres behind its
+    actuator; the controller's model is the preset with the model error, at ``controller_mu``.
+    No FCD output."""
+    case = spec.case
     preset = vehicle_preset(case.vehicle)
     vehicle = case.plant.truth(preset)
-    model = ControllerModel(with_model_error(preset, dict(case.model_error.multipliers)), mu=spec.controller_mu)
-    return RunConfig(
-        scenario=_scenario(case.scenario.source), controller=case.controller.controller, vehicle=vehicle,
-        controller_model=model, gains=dict(case.controller.gains), plant=case.plant.model,
-        actuator=case.plant.actuator(vehicle), mu=case.friction.mu, speed=case.speed_profile.profile,
-        traffic_aware=settings.traffic_aware, sensing=case.sensing.mode, noise=case.sensing.noise, seed=case.seed,
-        sumo_dt=settings.rates.sumo_dt, control_dt=settings.rates.control_dt, plant_dt=settings.rates.plant_dt,
-        duration=settings.duration, initial_lateral_offset=settings.initial.lateral_offset,
-        initial_heading_error=settings.initial.heading_error, limits=settings.limits, fcd_file=None,
-    )
+    car = {"vehicle": vehicle, "plant": case.plant.model, "actuator": case.plant.actuator(vehicle),
+           "controller_model": ControllerModel(with_model_error(preset, dict(case.model_error.multipliers)),
+                                               mu=spec.controller_mu)}
+    axes = {name: value for axis in AXES if axis.run_fields is not None
+            for name, value in axis.run_fields(getattr(case, axis.name)).items()}
+    return RunConfig(**axes, **car, **spec.settings.run_fields(), fcd_file=None)
 
 
 def error_row(spec: RunSpec, message: str, wall_time: float) -> dict[str, Any]:

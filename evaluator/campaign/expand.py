@@ -1,7 +1,7 @@
 """The one expansion of a campaign into runs: product (or cases), exclude, include.
 
-The product runs over the axes in :data:`EXPANSION_ORDER` (the first axis outermost, the
-seed innermost), so the runs of one condition and its controllers sit together; then the
+The product runs over the axes in :data:`~evaluator.campaign.axes.EXPANSION_ORDER` (the
+first axis outermost, the seed innermost), so the runs of one condition and its controllers sit together; then the
 ``exclude`` rules remove cases and the ``include`` cases are appended. A campaign with
 ``cases`` uses that list instead of the product. A case that resolves to a run already in the
 campaign adds nothing, so every run appears once, in a deterministic order.
@@ -18,23 +18,18 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
-from evaluator.campaign.schema import CASE_KEYS, Campaign, Case, RunSettings, axis_label
+from evaluator.campaign.axes import CASE_KEYS, EXPANSION_ORDER, Case, axis_columns
+from evaluator.campaign.values import Campaign, RunSettings
 from evaluator.errors import ConfigError
 
 RUN_ID_LENGTH = 12
 IDENTITY_VERSION = 2
 """Version of the identity layout: bumped when the meaning of a field changes, which changes
 every run id."""
-EXPANSION_ORDER = ("scenario", "vehicle", "plant", "sensing", "friction", "mu_known", "speed_profile",
-                   "model_error", "controller", "seed")
-AXIS_COLUMNS = ("scenario", "controller", "vehicle", "plant", "friction", "mu", "mu_known", "speed_profile",
-                "model_error", "sensing", "seed")
-"""The axis columns of ``kpis.csv``, in column order (see :meth:`RunSpec.axes`)."""
 
 
 def canonical_json(value: Any) -> str:
@@ -78,12 +73,10 @@ class RunSpec:
         return hashlib.sha256(canonical_json(self.identity()).encode()).hexdigest()[:RUN_ID_LENGTH]
 
     def axes(self) -> dict[str, Any]:
-        """The axis columns of ``kpis.csv`` (:data:`AXIS_COLUMNS`): names of named values,
-        ``mu`` [-] (NaN for the scenario's own friction), ``mu_known`` and ``seed``."""
-        friction = self.case.friction
-        values = {axis: axis_label(getattr(self.case, axis)) for axis in CASE_KEYS}
-        return {column: (math.nan if friction.mu is None else friction.mu) if column == "mu" else values[column]
-                for column in AXIS_COLUMNS}
+        """The axis columns of ``kpis.csv`` (:data:`~evaluator.campaign.axes.AXIS_COLUMNS`):
+        names of named values, ``mu`` [-] (NaN for the scenario's own friction), ``mu_known``
+        and ``seed``."""
+        return axis_columns(self.case)
 
 
 def run_spec(case: Case, campaign: Campaign) -> RunSpec:

@@ -36,7 +36,7 @@ from typing import Any, Iterator
 
 from evaluator.campaign.execute import error_row, execute_run
 from evaluator.campaign.expand import RunSpec
-from evaluator.campaign.schema import Campaign
+from evaluator.campaign.values import Campaign
 from evaluator.campaign.store import ResultStore
 from evaluator.errors import SimulationError
 from evaluator.extras import require

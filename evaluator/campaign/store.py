@@ -31,11 +31,11 @@ from typing import Any, Iterable
 import pandas as pd
 
 from evaluator.campaign.execute import TIMESERIES_DIR
-from evaluator.campaign.expand import AXIS_COLUMNS, RunSpec, campaign_hash
-from evaluator.campaign.schema import Campaign, axis_label
+from evaluator.campaign.axes import AXES, AXIS_COLUMNS
+from evaluator.campaign.expand import RunSpec, campaign_hash
+from evaluator.campaign.values import Campaign, axis_label
 from evaluator.errors import ConfigError
 from evaluator.kpi import KPIS, RUN_KPIS
-from evaluator.speed import SpeedProfile
 
 RESULTS_SCHEMA_VERSION = 1
 """Version of the output layout (manifest, records, ``kpis.csv`` columns)."""
@@ -91,30 +91,12 @@ def axis_values(campaign: Campaign, specs: tuple[RunSpec, ...], axis: str) -> li
 
 
 def axis_definitions(campaign: Campaign, specs: tuple[RunSpec, ...]) -> dict[str, Any]:
-    """What each named axis value stands for (the manifest's ``axes``; ``friction`` and
-    ``model_errors`` are also top-level keys): report tools read the levels from here, not
-    from the names."""
-    def values(axis: str) -> list[Any]:
-        return axis_values(campaign, specs, axis)
-
-    return {
-        "scenarios": {ref.name: ref.source for ref in values("scenario")},
-        "controllers": {v.name: {"controller": v.controller, "gains": dict(v.gains)} for v in values("controller")},
-        "vehicles": values("vehicle"),
-        "plants": {v.name: {"model": v.model, "time_constant": v.time_constant, "rate_max": v.rate_max,
-                            "angle_max": v.angle_max} for v in values("plant")},
-        "friction": {c.name: c.mu for c in values("friction")},
-        "mu_known": values("mu_known"),
-        "assumed_mu": campaign.assumed_mu,
-        "speed_profiles": {v.name: None if v.profile is None else _profile(v.profile) for v in values("speed_profile")},
-        "model_errors": {e.name: dict(e.multipliers) for e in values("model_error")},
-        "sensing": {v.name: {"mode": v.mode, "noise": dataclasses.asdict(v.noise)} for v in values("sensing")},
-    }
-
-
-def _profile(profile: SpeedProfile) -> dict[str, Any]:
-    """The fields of a speed profile that apply to its type."""
-    return {key: value for key, value in dataclasses.asdict(profile).items() if value not in (None, ())}
+    """What each named axis value stands for (the manifest's ``axes``, each axis's
+    :attr:`~evaluator.campaign.axes.AxisDef.manifest`; ``friction`` and ``model_errors`` are
+    also top-level keys): report tools read the levels from here, not from the names."""
+    described = {axis.manifest[0]: axis.manifest[1](axis_values(campaign, specs, axis.name))
+                 for axis in AXES if axis.manifest is not None}
+    return {**described, "assumed_mu": campaign.assumed_mu}
 
 
 class ResultStore:

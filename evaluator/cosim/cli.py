@@ -12,11 +12,12 @@ import sys
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
+from evaluator import defaults
 from evaluator.errors import ConfigError, EvaluatorError
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.validation import require_friction
 from evaluator.vehicle.model_codes import PLANT_MODELS
-from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset
+from evaluator.vehicle.params import vehicle_preset
 
 FCD_FILE = "fcd.xml"
 VTYPES_FILE = "vtypes.add.xml"
@@ -31,16 +32,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="import a module that registers controllers (repeatable)")
     run.add_argument("--speed", help="speed profile: a number [m/s] or a YAML mapping, e.g. '{type: constant, speed: 20}'")
     run.add_argument("--mu", type=float, help="uniform road friction, overriding the scenario's")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--vehicle", default=DEFAULT_VEHICLE, help="vehicle preset (default %(default)s)")
-    run.add_argument("--plant", default="nonlinear", choices=sorted(PLANT_MODELS))
-    run.add_argument("--sensing", default="ideal", choices=SENSING_MODES)
+    run.add_argument("--seed", type=int, default=defaults.SEED)
+    run.add_argument("--vehicle", default=defaults.VEHICLE, help="vehicle preset (default %(default)s)")
+    run.add_argument("--plant", default=defaults.PLANT, choices=sorted(PLANT_MODELS))
+    run.add_argument("--sensing", default=defaults.SENSING, choices=SENSING_MODES)
     run.add_argument("--duration", type=float, help="[s] (default: the scenario's)")
     run.add_argument("--offset", type=float, default=0.0, help="initial lateral offset [m], left positive")
     run.add_argument("--heading", type=float, default=0.0, help="initial heading error [rad]")
-    run.add_argument("--sumo-dt", type=float, default=0.1, help="SUMO step [s] (default %(default)s)")
-    run.add_argument("--control-dt", type=float, default=0.01, help="controller step [s] (default %(default)s)")
-    run.add_argument("--plant-dt", type=float, default=0.001, help="plant step [s] (default %(default)s)")
+    run.add_argument("--sumo-dt", type=float, default=defaults.SUMO_DT, help="SUMO step [s] (default %(default)s)")
+    run.add_argument("--control-dt", type=float, default=defaults.CONTROL_DT,
+                     help="controller step [s] (default %(default)s)")
+    run.add_argument("--plant-dt", type=float, default=defaults.PLANT_DT, help="plant step [s] (default %(default)s)")
     run.add_argument("--traffic-aware", action="store_true", help="also keep a safe gap to the SUMO leader (IDM)")
     run.add_argument("--fcd", action="store_true", help="record SUMO FCD output (10 Hz) for `evaluate replay`")
     run.add_argument("--out", type=Path, help="output folder (default results/run_<scenario>_<controller>_<seed>)")
@@ -68,7 +70,6 @@ def parse_speed_option(text: str):
 
 def run_command(args: argparse.Namespace) -> int:
     # Imported here so that `evaluate --help` needs neither numpy, numba nor pandas.
-    from controllers.base import ControllerModel
     from controllers.registry import load_plugins, make_gains
     from evaluator.cosim.loop import RunConfig, run_cosim
     from evaluator.kpi import compute_kpis, run_kpis
@@ -83,9 +84,8 @@ def run_command(args: argparse.Namespace) -> int:
     make_gains(args.controller)  # an unknown controller is reported before anything is written
     out = args.out or Path("results") / f"run_{scenario.name}_{args.controller}_{args.seed}"
     config = RunConfig(
-        scenario=scenario, controller=args.controller, vehicle=vehicle,
-        controller_model=ControllerModel(vehicle, args.mu if args.mu is not None else 1.0),
-        plant=args.plant, mu=args.mu, speed=parse_speed_option(args.speed) if args.speed else None,
+        scenario=scenario, controller=args.controller, vehicle=vehicle, plant=args.plant, mu=args.mu,
+        speed=parse_speed_option(args.speed) if args.speed else None,
         traffic_aware=args.traffic_aware, sensing=args.sensing, seed=args.seed, duration=args.duration,
         initial_lateral_offset=args.offset, initial_heading_error=args.heading,
         sumo_dt=args.sumo_dt, control_dt=args.control_dt, plant_dt=args.plant_dt,

@@ -17,25 +17,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
-import numpy as np
 import pandas as pd
 
-from controllers.base import ControllerModel
-from controllers.registry import create_controller
+from evaluator import defaults
 from evaluator.cosim.frames import cg_to_front_bumper
 from evaluator.cosim.session import SumoSession
 from evaluator.ego import EgoVehicle, InitialCondition
-from evaluator.road.lane_departure import LaneDeparture
-from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
 from evaluator.errors import EvaluatorError
-from evaluator.sensing.sensors import SensorNoise, make_sensors
+from evaluator.road.lane_departure import LaneDeparture
+from evaluator.run_setup import ControlSetup
 from evaluator.speed import SpeedProfile, idm_acceleration
 from evaluator.trajectory import TrajectoryRecorder
-from evaluator.vehicle.actuator import ActuatorParams
+from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
 from evaluator.vehicle.params import VehicleParams
 from evaluator.vehicle.plants import PSI, X, Y
 
@@ -57,32 +54,27 @@ class RunLimits:
     desync_threshold [m]: SUMO/plant position residual that ends it with ``desync``;
     wall_time [s]: the ``timeout`` limit."""
 
-    max_lateral_error: float = 3.0
-    max_heading_error: float = math.pi / 2
-    desync_threshold: float = 0.1
-    wall_time: float = 600.0
+    max_lateral_error: float = defaults.MAX_LATERAL_ERROR
+    max_heading_error: float = defaults.MAX_HEADING_ERROR
+    desync_threshold: float = defaults.DESYNC_THRESHOLD
+    wall_time: float = defaults.WALL_TIME
 
 
-@dataclass(frozen=True)
-class RunConfig:
-    """Everything one co-simulation run needs (a campaign's resolved run spec)."""
+@dataclass(frozen=True, kw_only=True)
+class RunConfig(ControlSetup):
+    """Everything one co-simulation run needs (a campaign's resolved run spec): the ego's
+    :class:`~evaluator.run_setup.ControlSetup` and the road: the ``scenario``, a uniform
+    friction ``mu`` [-] overriding its zones (None: the scenario's), a ``speed`` profile (None:
+    the scenario's), ``traffic_aware`` (also keep a safe gap to the SUMO leader), the SUMO step
+    ``sumo_dt`` [s], the ``duration`` [s] (None: the scenario's), the start offset from the path
+    (``initial_lateral_offset`` [m], ``initial_heading_error`` [rad]), the ``limits`` and an
+    ``fcd_file`` for SUMO's FCD output (None: none)."""
 
     scenario: Any  # evaluator.scenario.Scenario
-    controller: str
-    vehicle: VehicleParams
-    controller_model: ControllerModel
-    gains: Mapping[str, float] = field(default_factory=dict)
-    plant: str = "nonlinear"
-    actuator: ActuatorParams | None = None
     mu: float | None = None
     speed: SpeedProfile | None = None
     traffic_aware: bool = False
-    sensing: str = "ideal"
-    noise: SensorNoise = SensorNoise()
-    seed: int = 0
-    sumo_dt: float = 0.1
-    control_dt: float = 0.01
-    plant_dt: float = 0.001
+    sumo_dt: float = defaults.SUMO_DT
     duration: float | None = None
     initial_lateral_offset: float = 0.0
     initial_heading_error: float = 0.0
@@ -129,17 +121,10 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         friction = (lambda s: mu_override) if mu_override is not None else scenario.friction_profile().friction_at
         speed = config.speed or scenario.speed()
         follower = speed.follower(path)
-        rng = np.random.default_rng(config.seed)
-        ego = EgoVehicle(
-            vehicle=config.vehicle, plant_model=config.plant,
-            actuator=config.actuator or ActuatorParams.for_vehicle(config.vehicle),
-            controller=create_controller(config.controller, config.controller_model, dict(config.gains)),
-            sensors=make_sensors(config.sensing, config.noise, rng, config.control_dt, config.controller_model),
-            path=path, friction=friction, speed=follower, plant_dt=config.plant_dt,
-            control_dt=config.control_dt,
-            initial=InitialCondition(s=start_s, lateral_offset=config.initial_lateral_offset,
-                                     heading_error=config.initial_heading_error),
-        )
+        ego = config.ego(path=path, friction=friction, speed=follower,
+                         initial=InitialCondition(s=start_s, lateral_offset=config.initial_lateral_offset,
+                                                  heading_error=config.initial_heading_error),
+                         mu=defaults.ROAD_MU if mu_override is None else mu_override)
         recorder = TrajectoryRecorder(ego.columns + COSIM_COLUMNS)
         duration = config.duration if config.duration is not None else scenario.end.duration
         end_s = path.length - config.vehicle.cg_to_front_bumper - 1.0 if scenario.end.route_end or duration is None else math.inf

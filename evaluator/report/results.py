@@ -20,18 +20,18 @@ from typing import Any, Collection, Mapping
 
 import pandas as pd
 
+from evaluator.campaign.axes import AXIS_COLUMNS, SORT_COLUMNS
 from evaluator.cosim.loop import STATUSES
 from evaluator.errors import EvaluatorError, one_line
 from evaluator.kpi import KPIS, RUN_KPIS
 from evaluator.trajectory import read_timeseries
 
-AXES = ("scenario", "controller", "vehicle", "plant", "friction", "mu", "mu_known", "speed_profile",
-        "model_error", "sensing")
+AXES = tuple(column for column in AXIS_COLUMNS if column != "seed")
 """The swept axes of ``kpis.csv`` apart from ``seed``; a summary cell is one value of each."""
 
-SORT_AXES = ("scenario", "vehicle", "plant", "sensing", "friction", "mu", "mu_known", "speed_profile",
-             "model_error", "controller")
-"""The axes in the order runs and cells are sorted by (so a condition's controllers sit together)."""
+SORT_AXES = tuple(column for column in SORT_COLUMNS if column != "seed")
+"""The axes in the order runs and cells are sorted by (the expansion order, so a condition's
+controllers sit together)."""
 
 KPI_COLUMNS = tuple(KPIS) + tuple(RUN_KPIS)
 """The KPI columns of ``kpis.csv``, in file order."""

@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from evaluator import defaults
 from evaluator.errors import ConfigError
 from evaluator.validation import is_finite_number, require_non_negative
 from evaluator.vehicle.params import VehicleParams
 
-DEFAULT_TIME_CONSTANT = 0.05
-"""Assumed lag of the steering position loop [s] (a bandwidth of about 3 Hz, the order of an
-electric power steering position controller); campaigns can change it."""
+DEFAULT_TIME_CONSTANT = defaults.ACTUATOR_TIME_CONSTANT
+"""Assumed lag of the steering position loop [s] (its home is :data:`evaluator.defaults.ACTUATOR_TIME_CONSTANT`)."""
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from evaluator import defaults
 from evaluator.errors import ConfigError
 from evaluator.validation import is_finite_number, require_positive
 
@@ -181,7 +182,8 @@ def _rajamani_sedan() -> VehicleParams:
 
 
 PRESETS: dict[str, VehicleParams] = {p.name: p for p in (_rajamani_sedan(), _commonroad_bmw_320i())}
-DEFAULT_VEHICLE = "rajamani_sedan"
+DEFAULT_VEHICLE = defaults.VEHICLE
+"""The preset used when none is named (its home is :data:`evaluator.defaults.VEHICLE`)."""
 
 
 def vehicle_preset(name: str) -> VehicleParams:
