@@ -11,7 +11,7 @@ Everything else is derived from the table: the :class:`Case` and :class:`Axes` r
 (:mod:`evaluator.campaign.schema`), the parser's axis loop (:mod:`evaluator.campaign.parser`),
 the expansion order and axis columns (:mod:`evaluator.campaign.expand`), the manifest's axes
 (:mod:`evaluator.campaign.store`) and the report's axes (:mod:`evaluator.report.results`).
-``docs/CAMPAIGN.md`` ("Adding an axis") walks through adding one.
+``docs/ADDING_AN_AXIS.md`` walks through adding one.
 """
 
 from __future__ import annotations
@@ -401,8 +401,9 @@ SEED = AxisDef(
 # ------------------------------------------------------------------ the table and what is derived from it
 
 
-AXES: tuple[AxisDef, ...] = (SCENARIO, CONTROLLER, VEHICLE, PLANT, FRICTION, MU_KNOWN, SPEED_PROFILE, MODEL_ERROR,
-                             SENSING, SEED)
+AXES: tuple[AxisDef, ...] = (
+    SCENARIO, CONTROLLER, VEHICLE, PLANT, FRICTION, MU_KNOWN, SPEED_PROFILE, MODEL_ERROR, SENSING, SEED,
+)
 """Every axis, in the order of the case fields and the ``kpis.csv`` axis columns."""
 AXIS_BY_NAME: dict[str, AxisDef] = {axis.name: axis for axis in AXES}
 CASE_KEYS = tuple(axis.name for axis in AXES)
