@@ -4,8 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numba import njit
+
 from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
-from controllers.feedforward import cancellation_steer, input_gain
+from controllers.law import LawController
+from controllers.feedforward import cancellation_law, input_gain_law
+
+LAW_CODE = 1
+"""Number of this law in the compiled inner loop (:mod:`controllers.compiled`)."""
 
 
 @dataclass(frozen=True)
@@ -21,33 +28,40 @@ class IIGains:
         validate_gains("ii", lam=self.lam, K1=self.K1, K2=self.K2)
 
 
-class ImmersionInvariance:
+@njit(cache=True)
+def ii_law(g: np.ndarray, q: np.ndarray, state: np.ndarray, vx: float, r: float, beta: float, e: float,
+           e_dot: float, rho: float, dt: float, diag: np.ndarray) -> float:
+    """One step of (28)-(30): gains ``g = (lam, K1, K2)``, model ``q``, ``state =
+    (integral of e,)`` updated in place, ``diag = (z, integral_e)``; returns the steer [rad]."""
+    lam, K1, K2 = g[0], g[1], g[2]
+    integral_e = state[0]
+    wanted_e_ddot = -(K1 + lam) * e_dot - (K1 * lam + K2) * e - K2 * lam * integral_e  # (28)
+    steer = wanted_e_ddot / input_gain_law(q) + cancellation_law(q, beta, r, vx, rho)  # (30)
+    diag[0], diag[1] = e_dot + lam * e, integral_e
+    state[0] = integral_e + e * dt
+    return steer
+
+
+class ImmersionInvariance(LawController):
     """Tagne (30): on the exact design model the error obeys (28),
     ``e_ddot = -(K1+lam) e_dot - (K1 lam + K2) e - K2 lam integral(e)``.
 
     The integral of ``e`` is the explicit state, updated by forward Euler after each command.
+    The law is :func:`ii_law`, which the compiled inner loop calls too.
     """
 
     diagnostic_names = ("z", "integral_e")
 
-    def __init__(self, model: ControllerModel, gains: IIGains) -> None:
-        self.model = model
-        self.gains = gains
-        self.integral_e = 0.0
+    law_code = LAW_CODE
 
-    def reset(self) -> None:
-        self.integral_e = 0.0
+    def __init__(self, model: ControllerModel, gains: IIGains) -> None:
+        super().__init__(model, gains, (gains.lam, gains.K1, gains.K2), 1)
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
-        g = self.gains
-        e, e_dot = measurement.lateral_error, measurement.lateral_error_rate
-        wanted_e_ddot = -(g.K1 + g.lam) * e_dot - (g.K1 * g.lam + g.K2) * e - g.K2 * g.lam * self.integral_e  # (28)
-        steer = (wanted_e_ddot / input_gain(self.model)
-                 + cancellation_steer(self.model, measurement.beta, measurement.yaw_rate,
-                                      measurement.vx, reference.curvature))  # (30)
-        diagnostics = {"z": e_dot + g.lam * e, "integral_e": self.integral_e}
-        self.integral_e += e * dt
-        return SteeringCommand(steer, diagnostics)
+        m = measurement
+        return self.command(ii_law(self.law_gains, self.law_model, self.law_state, m.vx, m.yaw_rate, m.beta,
+                                   m.lateral_error, m.lateral_error_rate, reference.curvature, dt,
+                                   self.law_diagnostics))
 
 
 NAME, CONTROLLER, GAINS = "ii", ImmersionInvariance, IIGains

@@ -5,9 +5,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numba import njit
+
 from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
-from controllers.feedforward import steady_state_steer
+from controllers.law import LawController
+from controllers.feedforward import steady_steer_law
 from evaluator.errors import ConfigError
+
+LAW_CODE = 2
+"""Number of this law in the compiled inner loop (:mod:`controllers.compiled`)."""
 
 
 @dataclass(frozen=True)
@@ -33,30 +40,38 @@ class PBCGains:
         return math.cosh(self.k0 * self.emax)
 
 
-class PassivityPI:
+@njit(cache=True)
+def pbc_pi_law(g: np.ndarray, q: np.ndarray, state: np.ndarray, vx: float, e: float, e_dot: float,
+               rho: float, dt: float, diag: np.ndarray) -> float:
+    """One step of (55)-(58): gains ``g = (lam, kP, kI, k0, emax)``, model ``q``, ``state =
+    (integral of z,)`` updated in place, ``diag = (z, ke, integral_z)``; returns the steer [rad]."""
+    lam, kP, kI, k0, emax = g[0], g[1], g[2], g[3], g[4]
+    integral_z = state[0]
+    z = e_dot + lam * e
+    ke = math.cosh(k0 * min(max(e, -emax), emax))  # (56)-(57)
+    delta_tilde = -(kI * integral_z + kP * z) * ke  # (55)
+    steer = delta_tilde + steady_steer_law(q, vx, rho)  # (58)
+    diag[0], diag[1], diag[2] = z, ke, integral_z
+    state[0] = integral_z + z * dt
+    return steer
+
+
+class PassivityPI(LawController):
     """``delta = -(kI integral(z) + kP z) ke(e) + delta*``, Tagne (55)-(58);
-    ``ke(e) = cosh(k0 clip(e, -emax, emax))``; only ``delta*`` (7) uses the model of the car."""
+    ``ke(e) = cosh(k0 clip(e, -emax, emax))``; only ``delta*`` (7) uses the model of the car.
+    The law is :func:`pbc_pi_law`, which the compiled inner loop calls too."""
 
     diagnostic_names = ("z", "ke", "integral_z")
 
-    def __init__(self, model: ControllerModel, gains: PBCGains) -> None:
-        self.model = model
-        self.gains = gains
-        self.integral_z = 0.0
+    law_code = LAW_CODE
 
-    def reset(self) -> None:
-        self.integral_z = 0.0
+    def __init__(self, model: ControllerModel, gains: PBCGains) -> None:
+        super().__init__(model, gains, (gains.lam, gains.kP, gains.kI, gains.k0, gains.emax), 1)
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
-        g = self.gains
-        e = measurement.lateral_error
-        z = measurement.lateral_error_rate + g.lam * e
-        ke = math.cosh(g.k0 * min(max(e, -g.emax), g.emax))  # (56)-(57)
-        delta_tilde = -(g.kI * self.integral_z + g.kP * z) * ke  # (55)
-        steer = delta_tilde + steady_state_steer(self.model, measurement.vx, reference.curvature)  # (58)
-        diagnostics = {"z": z, "ke": ke, "integral_z": self.integral_z}
-        self.integral_z += z * dt
-        return SteeringCommand(steer, diagnostics)
+        m = measurement
+        return self.command(pbc_pi_law(self.law_gains, self.law_model, self.law_state, m.vx, m.lateral_error,
+                                       m.lateral_error_rate, reference.curvature, dt, self.law_diagnostics))
 
 
 NAME, CONTROLLER, GAINS = "pbc_pi", PassivityPI, PBCGains

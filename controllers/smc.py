@@ -5,8 +5,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numba import njit
+
 from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
-from controllers.feedforward import cancellation_steer, input_gain
+from controllers.law import LawController
+from controllers.feedforward import cancellation_law, input_gain_law
+
+LAW_CODE = 0
+"""Number of this law in the compiled inner loop (:mod:`controllers.compiled`)."""
 
 
 @dataclass(frozen=True)
@@ -22,34 +29,43 @@ class SMCGains:
         validate_gains("smc", lam=self.lam, alpha1=self.alpha1, alpha2=self.alpha2)
 
 
-class SuperTwistingSMC:
+@njit(cache=True)
+def smc_law(g: np.ndarray, q: np.ndarray, state: np.ndarray, vx: float, r: float, beta: float, e: float,
+            e_dot: float, rho: float, dt: float, diag: np.ndarray) -> float:
+    """One step of (10)-(18): gains ``g = (lam, alpha1, alpha2)``, model ``q``
+    (:func:`controllers.feedforward.pack_model`), ``state = (delta_2,)`` updated in place,
+    ``diag = (s, delta_st, delta_eq)`` written; returns the steer command [rad]."""
+    lam = g[0]
+    s = e_dot + lam * e  # (10)
+    sign_s = math.copysign(1.0, s) if s != 0.0 else 0.0
+    delta_st = -g[1] * math.sqrt(abs(s)) * sign_s + state[0]  # (15)
+    delta_eq = cancellation_law(q, beta, r, vx, rho) - lam * e_dot / input_gain_law(q)  # (17)
+    state[0] -= g[2] * sign_s * dt
+    diag[0], diag[1], diag[2] = s, delta_st, delta_eq
+    return delta_st + delta_eq
+
+
+class SuperTwistingSMC(LawController):
     """delta = delta_ST + delta_eq, Tagne (18).
 
     ``s = e_dot + lam e`` (10); ``delta_1 = -alpha1 sqrt|s| sign s``, ``d delta_2/dt =
     -alpha2 sign s`` (15), integrated by forward Euler at the controller rate; ``delta_eq``
-    (17) cancels the design model so that ``s_dot = (mu Cf/m) delta_ST``.
+    (17) cancels the design model so that ``s_dot = (mu Cf/m) delta_ST``. The law is
+    :func:`smc_law`, which the compiled inner loop calls too.
     """
 
     diagnostic_names = ("s", "delta_st", "delta_eq")
 
-    def __init__(self, model: ControllerModel, gains: SMCGains) -> None:
-        self.model = model
-        self.gains = gains
-        self.delta_2 = 0.0
+    law_code = LAW_CODE
 
-    def reset(self) -> None:
-        self.delta_2 = 0.0
+    def __init__(self, model: ControllerModel, gains: SMCGains) -> None:
+        super().__init__(model, gains, (gains.lam, gains.alpha1, gains.alpha2), 1)
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
-        g = self.gains
-        s = measurement.lateral_error_rate + g.lam * measurement.lateral_error  # (10)
-        sign_s = math.copysign(1.0, s) if s != 0.0 else 0.0
-        delta_st = -g.alpha1 * math.sqrt(abs(s)) * sign_s + self.delta_2  # (15)
-        delta_eq = (cancellation_steer(self.model, measurement.beta, measurement.yaw_rate,
-                                       measurement.vx, reference.curvature)
-                    - g.lam * measurement.lateral_error_rate / input_gain(self.model))  # (17)
-        self.delta_2 -= g.alpha2 * sign_s * dt
-        return SteeringCommand(delta_st + delta_eq, {"s": s, "delta_st": delta_st, "delta_eq": delta_eq})
+        m = measurement
+        return self.command(smc_law(self.law_gains, self.law_model, self.law_state, m.vx, m.yaw_rate, m.beta,
+                                    m.lateral_error, m.lateral_error_rate, reference.curvature, dt,
+                                    self.law_diagnostics))
 
 
 NAME, CONTROLLER, GAINS = "smc", SuperTwistingSMC, SMCGains

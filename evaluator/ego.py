@@ -1,33 +1,38 @@
 """The ego vehicle: plant, steering actuator, sensors and controller, stepped by a loop.
 
 Both the SUMO-free runner (:mod:`evaluator.standalone`) and the co-simulation
-(:mod:`evaluator.cosim`) drive the same object: each controller step calls
-:meth:`EgoVehicle.sense_and_control` (project the pose on the path, measure, compute the
-command, return the log row), then :meth:`EgoVehicle.advance` (speed follower and plant
-sub-steps).
+(:mod:`evaluator.cosim`) drive the same object: :meth:`EgoVehicle.run_ticks` runs the ticks
+up to the next SUMO sync (or to the end) and logs one row per control step into a
+preallocated array (:mod:`evaluator.segment`). A built-in controller on a sampled path
+(:class:`evaluator.road.reference_path.PolylinePath`) runs in one compiled call; any other
+controller (plug-ins, controllers with preview) or path runs the same compiled functions
+from Python, with one call of the controller's ``step`` per control step.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from controllers.base import Controller, ControllerModel, Measurement, PathReference
+from controllers.compiled import compiled_law
 from controllers.feedforward import steady_state_sideslip, steady_state_steer
-from evaluator.longitudinal import friction_limited_acceleration
-from evaluator.road.path import ReferencePath, lateral_error_rate
+from evaluator import segment as seg
+from evaluator.road.path import ReferencePath
+from evaluator.road.reference_path import PolylinePath
 from evaluator.sensing.sensors import Sensors
-from evaluator.speed import SpeedFollower
+from evaluator.speed import IDMParams, SpeedFollower
 from evaluator.trajectory import BASE_COLUMNS
 from evaluator.vehicle.actuator import ActuatorParams
-from evaluator.vehicle.integrators import advance
-from evaluator.vehicle.params import GRAVITY, VehicleParams
+from evaluator.vehicle.params import VehicleParams
 from evaluator.validation import whole_ratio
 from evaluator.vehicle.plants import PSI, R, VY, X, Y, lateral_acceleration, pack_params, plant_model_code
+
+INITIAL_LOG_ROWS = 4096
+"""Rows of a log whose length is not known in advance; it doubles when full."""
 
 
 @dataclass(frozen=True)
@@ -44,14 +49,55 @@ class InitialCondition:
     steady_state: bool = False
 
 
+@dataclass
+class SyncState:
+    """What the last SUMO sync said, held until the next: ``collision``, ``on_lane``,
+    ``sumo_residual`` [m], ``gap_leader`` [m] (nan: none) and ``leader_speed`` [m/s]. The
+    default is a run without SUMO."""
+
+    collision: bool = False
+    on_lane: bool = True
+    sumo_residual: float = 0.0
+    gap_leader: float = math.nan
+    leader_speed: float = math.nan
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What ends a run: ``max_lateral_error`` [m], ``max_heading_error`` [rad],
+    ``desync_threshold`` [m], ``end_s`` [m] (the end of the route); inf: no limit."""
+
+    max_lateral_error: float = math.inf
+    max_heading_error: float = math.inf
+    desync_threshold: float = math.inf
+    end_s: float = math.inf
+
+
+@dataclass
+class TickResult:
+    """How :meth:`EgoVehicle.run_ticks` ended: ``code`` (one of the ``evaluator.segment``
+    end codes), the tick ``k`` it happened at (or the next tick), and for BAD_STEER the
+    ``steer`` value."""
+
+    code: int
+    k: int
+    steer: float = field(default=math.nan)
+
+
 class EgoVehicle:
     """The ego's true motion and its control loop at ``control_dt`` [s] (plant sub-steps of
-    ``plant_dt`` [s]). ``friction(s)`` gives the road friction at arc length ``s``."""
+    ``plant_dt`` [s]). ``friction`` gives the road friction (a
+    :class:`evaluator.scenario.scenario.FrictionProfile` or anything with its ``arrays`` and
+    ``default``); ``log_rows`` the number of control steps to preallocate (None: grow);
+    ``traffic_aware``: the IDM behind the SUMO leader also caps the acceleration;
+    ``compiled`` False runs a built-in controller from Python too (the two paths give the
+    same numbers)."""
 
     def __init__(self, *, vehicle: VehicleParams, plant_model: str, actuator: ActuatorParams,
-                 controller: Controller, sensors: Sensors, path: ReferencePath,
-                 friction: Callable[[float], float], speed: SpeedFollower, plant_dt: float,
-                 control_dt: float, initial: InitialCondition = InitialCondition()) -> None:
+                 controller: Controller, sensors: Sensors, path: ReferencePath, friction,
+                 speed: SpeedFollower, plant_dt: float, control_dt: float,
+                 initial: InitialCondition = InitialCondition(), log_rows: int | None = None,
+                 traffic_aware: bool = False, compiled: bool = True) -> None:
         self.vehicle = vehicle
         self.model = plant_model_code(plant_model)
         self.actuator = actuator
@@ -62,81 +108,149 @@ class EgoVehicle:
         self.speed = speed
         self.plant_dt = plant_dt
         self.control_dt = control_dt
-        self._substeps = {control_dt: whole_ratio(control_dt, plant_dt, "controller step / plant step")}
+        self.traffic_aware = traffic_aware
         self._p = pack_params(vehicle)
-        self._diagnostic_columns = tuple(f"ctrl_{name}" for name in controller.diagnostic_names)
-        self.columns = BASE_COLUMNS + self._diagnostic_columns
+        self._actuator = np.array([actuator.time_constant, actuator.rate_max, actuator.angle_max])
+        self._idm = np.array([IDMParams().min_gap, IDMParams().time_headway, IDMParams().exponent])
+        self._friction = (*friction.arrays, float(friction.default))
+        self._diagnostic_names = tuple(controller.diagnostic_names)
+        self.columns = BASE_COLUMNS + tuple(f"ctrl_{name}" for name in self._diagnostic_names)
+        law = compiled_law(controller) if compiled else None
+        self._law = law if isinstance(path, PolylinePath) else None
+        self._substeps: dict[float, int] = {}
 
-        x0, y0, heading = path.pose_at(initial.s, initial.lateral_offset)
-        self.vx = speed.initial_speed(initial.s)
-        self.ax = 0.0
         self.x = np.zeros(5)
+        self.state = np.zeros(seg.EGO_SIZE)
+        x0, y0, heading = path.pose_at(initial.s, initial.lateral_offset)
+        vx = speed.initial_speed(initial.s)
         self.x[X], self.x[Y], self.x[PSI] = x0, y0, heading + initial.heading_error
-        self.delta = 0.0
-        self.s = initial.s
+        delta = 0.0
+        mu = friction.friction_at(initial.s)
         if initial.steady_state:
-            truth_model = ControllerModel(vehicle, friction(initial.s))
+            truth_model = ControllerModel(vehicle, mu)
             rho = path.curvature_at(initial.s)
-            beta = steady_state_sideslip(truth_model, self.vx, rho)
-            self.x[VY] = self.vx * math.tan(beta)
+            beta = steady_state_sideslip(truth_model, vx, rho)
+            self.x[VY] = vx * math.tan(beta)
             self.x[PSI] -= beta  # the velocity, not the body, is tangent to the path
-            self.x[R] = self.vx * rho
-            self.delta = steady_state_steer(truth_model, self.vx, rho)
-        self.delta_cmd = self.delta
-        self.mu = friction(initial.s)
-        self.ay = lateral_acceleration(self.model, self.x, self.delta, self.vx, 0.0, self.mu, self._p)
+            self.x[R] = vx * rho
+            delta = steady_state_steer(truth_model, vx, rho)
+        s = self.state
+        s[seg.E_VX], s[seg.E_S], s[seg.E_MU], s[seg.E_DELTA], s[seg.E_DELTA_CMD] = vx, initial.s, mu, delta, delta
+        s[seg.E_AY] = lateral_acceleration(self.model, self.x, delta, vx, 0.0, mu, self._p)
         controller.reset()
         sensors.reset()
+        estimator = sensors.estimator
+        if estimator is not None:
+            self._kalman = (estimator.constants, estimator.x, estimator.P, estimator.started)
+        else:
+            self._kalman = (np.zeros(14), np.zeros(4), np.zeros(10), np.zeros(1, dtype=np.bool_))
+        self._diag = np.zeros(len(self._diagnostic_names))
+        rows = log_rows if log_rows is not None else INITIAL_LOG_ROWS
+        self.log = np.full((rows, len(self.columns)), np.nan)
+        self._draws = sensors.draw(rows)
+        self.rows = 0
+        """Control steps logged so far."""
 
-    def sense_and_control(self, t: float) -> dict[str, float]:
-        """Measure at time ``t`` [s], compute the next command and return the log row."""
-        x, y, yaw, vy, r = self.x.tolist()
-        point = self.path.project(x, y, yaw, self.s)
-        self.s = point.s
-        self.mu = self.friction(point.s)
-        vx = self.vx
-        beta = math.atan2(vy, vx)
-        e_dot = lateral_error_rate(vx, vy, point.heading_error)
-        truth = Measurement(t, vx, r, beta, point.lateral_error, e_dot, point.heading_error)
-        meas = self.sensors.measure(truth, self.delta, point.curvature)
-        started = time.perf_counter()
-        command = self.controller.step(meas, PathReference(point.s, point.curvature), self.control_dt)
-        controller_time = time.perf_counter() - started
-        row = {
-            "t": t, "x": x, "y": y, "yaw": yaw, "vx": vx, "vy": vy, "ax": self.ax,
-            "yaw_rate": r, "beta": beta,
-            "ay": self.ay,
-            "s": point.s, "lateral_error": point.lateral_error, "lateral_error_rate": e_dot,
-            "heading_error": point.heading_error, "curvature_ref": point.curvature,
-            "yaw_rate_ref": vx * point.curvature, "steer_cmd": command.steer, "steer": self.delta,
-            "mu": self.mu, "meas_yaw_rate": meas.yaw_rate, "meas_beta": meas.beta,
-            "meas_lateral_error": meas.lateral_error, "meas_lateral_error_rate": meas.lateral_error_rate,
-            "meas_heading_error": meas.heading_error, "controller_time": controller_time,
-        }
-        for column, name in zip(self._diagnostic_columns, self.controller.diagnostic_names):
-            row[column] = command.diagnostics[name]
-        self.delta_cmd = command.steer
-        return row
-
-    def advance(self, t: float, duration: float, max_ax: float = math.inf) -> None:
-        """Move the true motion from ``t`` by ``duration`` [s] (a whole number of plant steps)
-        with the held command, the speed follower setting the acceleration, capped at
-        ``max_ax`` [m/s^2] (a traffic-aware limit) and then to the friction circle left by
-        the lateral acceleration (:func:`friction_limited_acceleration`); the speed never
-        drops below zero."""
-        n = self._substeps.get(duration)
-        if n is None:
-            n = self._substeps[duration] = whole_ratio(duration, self.plant_dt, "integration interval / plant step")
-        ax = self.speed.acceleration(t, self.s, self.vx, duration)
-        ax = friction_limited_acceleration(min(ax, max_ax), self.ay, self.mu, GRAVITY)
-        self.ax = max(ax, -self.vx / duration)
-        vx_next = self.vx + self.ax * duration
-        a = self.actuator
-        self.delta, self.ay = advance(self.model, self.x, self.delta, self.delta_cmd, self.vx, self.ax, self.mu,
-                                      self._p, a.time_constant, a.rate_max, a.angle_max, self.plant_dt, n)
-        self.vx = vx_next
+    # The scalar state, named.
+    vx = property(lambda self: float(self.state[seg.E_VX]), doc="Longitudinal speed [m/s].")
+    s = property(lambda self: float(self.state[seg.E_S]), doc="Arc length at the last control step [m].")
 
     @property
-    def diverged(self) -> bool:
-        """True when the state is no longer finite (the integrator then returns a nan angle)."""
-        return not math.isfinite(self.delta)
+    def compiled(self) -> bool:
+        """Whether the ticks run in one compiled call (a built-in controller on a sampled path)."""
+        return self._law is not None
+
+    def _substeps_of(self, tick: float) -> int:
+        n = self._substeps.get(tick)
+        if n is None:
+            n = self._substeps[tick] = whole_ratio(tick, self.plant_dt, "integration interval / plant step")
+        return n
+
+    def _grow_log(self) -> None:
+        rows = len(self.log)
+        self.log = np.concatenate((self.log, np.full((rows, self.log.shape[1]), np.nan)))
+        self._draws = np.concatenate((self._draws, self.sensors.draw(rows)))
+
+    def run_ticks(self, k0: int, n: int, tick: float, last_tick: int | None = None,
+                  limits: Limits = Limits(), sync: SyncState = SyncState()) -> TickResult:
+        """Run ticks ``k0 .. k0 + n - 1`` of ``tick`` [s] (a control step every
+        ``control_dt``); ``last_tick`` is the tick at which the duration is reached."""
+        control_every = whole_ratio(self.control_dt, tick, "controller step / SUMO step")
+        substeps = self._substeps_of(tick)
+        while True:
+            if self._law is not None:
+                code, k = self._run_compiled(k0, n, control_every, -1 if last_tick is None else last_tick, tick,
+                                             substeps, limits, sync)
+                result = TickResult(code, k)
+            else:
+                result = self._run_python(k0, n, control_every, last_tick, tick, substeps, limits, sync)
+            if result.code != seg.LOG_FULL:
+                break
+            self._grow_log()
+            n -= result.k - k0
+            k0 = result.k
+        if result.code == seg.BAD_STEER:
+            result.steer = float(self.log[result.k // control_every, seg.C_STEER_CMD])
+        last_control = (min(result.k, k0 + n - 1)) // control_every
+        self.rows = max(self.rows, last_control + 1)
+        return result
+
+    def _run_compiled(self, k0, n, control_every, last_tick, tick, substeps, limits, sync):
+        path, speed, profile = self.path, self.speed, self.speed.profile
+        controller = self.controller
+        return seg.run_ticks(
+            k0, n, control_every, last_tick, tick, self.control_dt, substeps, self.plant_dt, self.x, self.state,
+            self.model, self._p, self._actuator, *path.samples, path.spacing, path.walk_window,
+            1.0 / path.spacing, *self._friction, self.sensors.mode_code, self.sensors.delay_steps,
+            self.sensors.noise_vector, self._draws, *self._kalman, self._law, controller.law_gains,
+            controller.law_model, controller.law_state, self._diag, speed.kind, speed.breakpoints, speed.speeds,
+            speed.constant, profile.max_acceleration, profile.max_deceleration, self.traffic_aware,
+            sync.gap_leader, sync.leader_speed, self._idm, sync.collision, sync.on_lane, sync.sumo_residual,
+            np.array([limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold]), limits.end_s,
+            self.log)
+
+    def _run_python(self, k0, n, control_every, last_tick, tick, substeps, limits, sync) -> TickResult:
+        """The loop of :func:`evaluator.segment.run_ticks` with the controller called from Python."""
+        speed, profile, log, state = self.speed, self.speed.profile, self.log, self.state
+        sensors, kalman = self.sensors, self._kalman
+        controller, names = self.controller, self._diagnostic_names
+        limit_values = (limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s)
+        for k in range(k0, k0 + n):
+            t = k * tick
+            if k % control_every == 0:
+                j = k // control_every
+                if j >= len(log):
+                    return TickResult(seg.LOG_FULL, k)
+                x, y, yaw = self.x[X], self.x[Y], self.x[PSI]
+                point = self.path.project(x, y, yaw, state[seg.E_S])
+                mu = self.friction.friction_at(point.s)
+                seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, point.curvature,
+                            mu, sensors.mode_code, sensors.delay_steps, sensors.noise_vector, self._draws, *kalman, log)
+                row = log[j]
+                measurement = Measurement(t, float(state[seg.E_MEAS_VX]), float(row[seg.C_MEAS_YAW_RATE]),
+                                          float(row[seg.C_MEAS_BETA]), float(row[seg.C_MEAS_E]),
+                                          float(row[seg.C_MEAS_E_DOT]), float(row[seg.C_MEAS_PSI_E]))
+                started = time.perf_counter()
+                result = controller.step(measurement, PathReference(point.s, point.curvature), self.control_dt)
+                row[seg.C_CONTROLLER_TIME] = time.perf_counter() - started
+                for i, name in enumerate(names):
+                    row[seg.C_DIAGNOSTICS + i] = result.diagnostics[name]
+                steer = float(result.steer)
+                seg.command(j, steer, state, log)
+                if not math.isfinite(steer):
+                    return TickResult(seg.BAD_STEER, k)
+                code = seg.check(j, log, sync.collision, sync.on_lane, sync.sumo_residual, *limit_values)
+                if code != seg.CONTINUE:
+                    return TickResult(code, k)
+            if last_tick is not None and k >= last_tick:
+                return TickResult(seg.DURATION, k)
+            if not seg.advance_tick(t, tick, substeps, self.plant_dt, self.x, state, self.model, self._p,
+                                    *self._actuator, speed.kind, speed.breakpoints, speed.speeds, speed.constant,
+                                    profile.max_acceleration, profile.max_deceleration, self.traffic_aware,
+                                    sync.gap_leader, sync.leader_speed, self._idm):
+                return TickResult(seg.DIVERGED, k)
+        return TickResult(seg.CONTINUE, k0 + n)
+
+    def row(self, j: int) -> dict[str, float]:
+        """Logged control step ``j`` as a mapping from column name to value."""
+        return dict(zip(self.columns, self.log[j].tolist()))

@@ -12,7 +12,7 @@ for both, so a new field reaches both runs from here.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -41,6 +41,8 @@ class ControlSetup:
     actuator : the steering actuator; None: the vehicle's own limits with the default lag.
     sensing, noise : the sensing mode and its noise.   seed : the run's random seed.
     control_dt, plant_dt : the controller and plant steps [s].
+    compiled : False runs a built-in controller from Python too, once per control step (the
+        compiled inner loop's reference; the same numbers, slower).
     """
 
     controller: str
@@ -54,15 +56,18 @@ class ControlSetup:
     seed: int = defaults.SEED
     control_dt: float = defaults.CONTROL_DT
     plant_dt: float = defaults.PLANT_DT
+    compiled: bool = True
 
     def model(self, mu: float) -> ControllerModel:
         """The controller's model: :attr:`controller_model`, or the true vehicle at friction ``mu`` [-]."""
         return self.controller_model or ControllerModel(self.vehicle, mu)
 
-    def ego(self, *, path: ReferencePath, friction: Callable[[float], float], speed: SpeedFollower,
-            initial: InitialCondition, mu: float) -> EgoVehicle:
-        """The ego on ``path`` with road ``friction(s)`` and the ``speed`` follower, starting at
-        ``initial``; ``mu`` [-] is the friction of the controller's model when it has none.
+    def ego(self, *, path: ReferencePath, friction, speed: SpeedFollower, initial: InitialCondition, mu: float,
+            log_rows: int | None = None, traffic_aware: bool = False) -> EgoVehicle:
+        """The ego on ``path`` with the road ``friction`` (a
+        :class:`~evaluator.scenario.scenario.FrictionProfile`) and the ``speed`` follower,
+        starting at ``initial``; ``mu`` [-] is the friction of the controller's model when it
+        has none; ``log_rows`` and ``traffic_aware`` as in :class:`~evaluator.ego.EgoVehicle`.
         Its sensors draw from a generator seeded with :attr:`seed`."""
         model = self.model(mu)
         return EgoVehicle(
@@ -71,5 +76,5 @@ class ControlSetup:
             controller=create_controller(self.controller, model, dict(self.gains or {})),
             sensors=make_sensors(self.sensing, self.noise, np.random.default_rng(self.seed), self.control_dt, model),
             path=path, friction=friction, speed=speed, plant_dt=self.plant_dt, control_dt=self.control_dt,
-            initial=initial,
+            initial=initial, log_rows=log_rows, traffic_aware=traffic_aware, compiled=self.compiled,
         )

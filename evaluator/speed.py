@@ -16,12 +16,12 @@ are followed: a backward pass limits each speed so that the next one can be reac
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
+from numba import njit
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import ReferencePath
@@ -88,15 +88,39 @@ class SpeedProfile:
         return np.interp(s, samples_s, samples_v)
 
 
-def _interpolate(xs: list[float], ys: list[float], x: float) -> float:
+# Follower kinds: how the target is read from the breakpoints.
+CONSTANT, BY_TIME, BY_DISTANCE = 0, 1, 2
+
+
+@njit(cache=True)
+def _interpolate(xs: np.ndarray, ys: np.ndarray, x: float) -> float:
     """Piecewise-linear ``ys(x)`` through the breakpoints, held constant outside them."""
-    i = bisect.bisect_right(xs, x)
+    i = np.searchsorted(xs, x, side="right")
     if i == 0:
         return ys[0]
     if i == len(xs):
         return ys[-1]
     x0, x1 = xs[i - 1], xs[i]
     return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+
+
+@njit(cache=True)
+def follower_target(kind: int, xs: np.ndarray, vs: np.ndarray, speed: float, t: float, s: float) -> float:
+    """Target speed [m/s] at time ``t`` [s] and arc length ``s`` [m]: ``speed`` for
+    ``CONSTANT``, else interpolated in the breakpoints ``xs`` (time or distance) -> ``vs``."""
+    if kind == CONSTANT:
+        return speed
+    return _interpolate(xs, vs, t if kind == BY_TIME else s)
+
+
+@njit(cache=True)
+def follower_acceleration(kind: int, xs: np.ndarray, vs: np.ndarray, speed: float, max_acceleration: float,
+                          max_deceleration: float, t: float, s: float, vx: float, dt: float) -> float:
+    """The constant acceleration [m/s^2] over the step from ``t`` to ``t + dt`` [s]:
+    ``clip((v_target - vx)/dt, -max_deceleration, max_acceleration)``, the target taken one
+    step ahead (at ``t + dt`` and ``s + vx dt``)."""
+    wanted = follower_target(kind, xs, vs, speed, t + dt, s + vx * dt)
+    return min(max((wanted - vx) / dt, -max_deceleration), max_acceleration)
 
 
 def _reachable(v: np.ndarray, ds: float, acc: float, dec: float) -> np.ndarray:
@@ -109,27 +133,24 @@ def _reachable(v: np.ndarray, ds: float, acc: float, dec: float) -> np.ndarray:
 
 
 class SpeedFollower:
-    """Follows a profile with bounded acceleration: each step ``ax = clip((v_target - vx)/dt,
-    -max_deceleration, max_acceleration)``, the target taken one step ahead."""
+    """Follows a profile with bounded acceleration (:func:`follower_acceleration`); ``kind``,
+    ``breakpoints``, ``speeds`` and ``constant`` are what the compiled law reads."""
 
     def __init__(self, profile: SpeedProfile, path: ReferencePath) -> None:
         self.profile = profile
-        # Breakpoints as Python lists: one target per control step, where bisect beats numpy.
-        self._positions: list[float] = []
-        self._speeds: list[float] = []
+        self.kind = {"constant": CONSTANT, "time": BY_TIME}.get(profile.type, BY_DISTANCE)
+        self.constant = float(profile.speed) if profile.type == "constant" else math.nan
         if profile.type in ("distance", "curvature_limited"):
-            grid_s, grid_v = profile.target_on_grid(path)
-            self._positions, self._speeds = grid_s.tolist(), grid_v.tolist()
+            self.breakpoints, self.speeds = profile.target_on_grid(path)
         elif profile.type == "time":
-            self._positions = [p[0] for p in profile.points]
-            self._speeds = [p[1] for p in profile.points]
+            self.breakpoints = np.array([p[0] for p in profile.points])
+            self.speeds = np.array([p[1] for p in profile.points])
+        else:
+            self.breakpoints = self.speeds = np.zeros(1)
 
     def target(self, t: float, s: float) -> float:
         """Target speed [m/s] at time ``t`` [s] and arc length ``s`` [m]."""
-        p = self.profile
-        if p.type == "constant":
-            return p.speed
-        return _interpolate(self._positions, self._speeds, t if p.type == "time" else s)
+        return follower_target(self.kind, self.breakpoints, self.speeds, self.constant, t, s)
 
     def initial_speed(self, s: float) -> float:
         """Speed at the start [m/s]: the target at t = 0 and ``s``."""
@@ -137,8 +158,9 @@ class SpeedFollower:
 
     def acceleration(self, t: float, s: float, vx: float, dt: float) -> float:
         """The constant acceleration [m/s^2] over the step from ``t`` to ``t + dt`` [s]."""
-        wanted = self.target(t + dt, s + vx * dt)
-        return min(max((wanted - vx) / dt, -self.profile.max_deceleration), self.profile.max_acceleration)
+        p = self.profile
+        return follower_acceleration(self.kind, self.breakpoints, self.speeds, self.constant, p.max_acceleration,
+                                     p.max_deceleration, t, s, vx, dt)
 
 
 def _number(spec: Mapping[str, Any], key: str, where: str, *, positive: bool = True) -> float:
@@ -219,8 +241,16 @@ class IDMParams:
 def idm_acceleration(vx: float, desired: float, gap: float, leader_speed: float,
                      accel: float, decel: float, idm: IDMParams = IDMParams()) -> float:
     """IDM acceleration [m/s^2] behind a leader ``gap`` [m] ahead driving at ``leader_speed``
-    [m/s], towards the ``desired`` speed [m/s] (Treiber et al. 2000, eqs. 1-2)."""
+    [m/s], towards the ``desired`` speed [m/s] (:func:`idm_law`)."""
+    return idm_law(vx, desired, gap, leader_speed, accel, decel, idm.min_gap, idm.time_headway, idm.exponent)
+
+
+@njit(cache=True)
+def idm_law(vx: float, desired: float, gap: float, leader_speed: float, accel: float, decel: float,
+            min_gap: float, time_headway: float, exponent: float) -> float:
+    """IDM acceleration [m/s^2] (Treiber et al. 2000, eqs. 1-2) with the fields of
+    :class:`IDMParams` as floats."""
     closing = vx - leader_speed
-    wanted_gap = idm.min_gap + max(0.0, vx * idm.time_headway + vx * closing / (2.0 * math.sqrt(accel * decel)))
-    free = 1.0 - (vx / max(desired, 0.1)) ** idm.exponent
+    wanted_gap = min_gap + max(0.0, vx * time_headway + vx * closing / (2.0 * math.sqrt(accel * decel)))
+    free = 1.0 - (vx / max(desired, 0.1)) ** exponent
     return accel * (free - (wanted_gap / max(gap, 0.01)) ** 2)

@@ -17,8 +17,8 @@ from evaluator import defaults
 from evaluator.ego import InitialCondition
 from evaluator.road.analytic import CirclePath, StraightPath
 from evaluator.run_setup import ControlSetup
+from evaluator.scenario.scenario import FrictionProfile
 from evaluator.speed import SpeedProfile
-from evaluator.trajectory import TrajectoryRecorder
 from evaluator.validation import require_friction, require_positive, whole_ratio
 
 
@@ -45,14 +45,8 @@ def run_standalone(**fields: Any) -> pd.DataFrame:
     steps = whole_ratio(run.duration, run.control_dt, "duration / controller step")
     road_length = run.initial.s + run.speed * run.duration + 100.0
     path = CirclePath(run.curvature, road_length) if run.curvature else StraightPath(road_length)
-    ego = run.ego(path=path, friction=lambda s: run.mu,
-                  speed=SpeedProfile(type="constant", speed=run.speed).follower(path), initial=run.initial, mu=run.mu)
-    recorder = TrajectoryRecorder(ego.columns)
-    for k in range(steps + 1):
-        t = k * run.control_dt
-        recorder.append(ego.sense_and_control(t))
-        if k < steps:
-            ego.advance(t, run.control_dt)
-            if ego.diverged:
-                break
-    return recorder.to_frame()
+    ego = run.ego(path=path, friction=FrictionProfile(default=run.mu),
+                  speed=SpeedProfile(type="constant", speed=run.speed).follower(path), initial=run.initial, mu=run.mu,
+                  log_rows=steps + 1)
+    ego.run_ticks(0, steps + 1, run.control_dt, last_tick=steps)
+    return pd.DataFrame(ego.log[:ego.rows], columns=list(ego.columns))

@@ -1,10 +1,13 @@
 """The co-simulation loop: the ego's dynamics stepped in sync with SUMO.
 
 Each tick of ``min(control_dt, sumo_dt)``: (at a control step) sense -> control -> log, then
-actuate and integrate the plant sub-steps, then (at a SUMO step) place the ego in SUMO, step
-SUMO and read back the ego and its neighbours. The plant integrates in the global frame; the
-reference path only produces what the controller sees. A log row at time ``t`` holds the
-plant at ``t`` and what SUMO reported after its last step, which placed the ego at ``t``.
+actuate and integrate the plant sub-steps; the ticks between two SUMO steps run in one call
+of :meth:`evaluator.ego.EgoVehicle.run_ticks` (compiled for the built-in controllers). Then
+(at a SUMO step) the loop places the ego in SUMO, steps SUMO and reads back the ego and its
+neighbours. The plant integrates in the global frame; the reference path only produces what
+the controller sees. A log row at time ``t`` holds the plant at ``t`` and what SUMO reported
+after its last step, which placed the ego at the plant's pose of that step (with the default
+0.1 s SUMO step, the SUMO columns are sampled at 10 Hz).
 
 A run always ends with a status and the time series so far:
 ``ok`` (end of route or duration), ``diverged`` (|lateral error| or |heading error| over the
@@ -21,17 +24,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from evaluator import defaults
+from evaluator import segment as seg
 from evaluator.cosim.frames import cg_to_front_bumper
 from evaluator.cosim.session import SumoSession
-from evaluator.ego import EgoVehicle, InitialCondition
+from evaluator.ego import EgoVehicle, InitialCondition, Limits, SyncState
 from evaluator.errors import EvaluatorError
 from evaluator.road.lane_departure import LaneDeparture
 from evaluator.run_setup import ControlSetup
-from evaluator.speed import SpeedProfile, idm_acceleration
-from evaluator.trajectory import TrajectoryRecorder
+from evaluator.scenario.scenario import FrictionProfile
+from evaluator.speed import SpeedProfile
 from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
 from evaluator.vehicle.params import VehicleParams
 from evaluator.vehicle.plants import PSI, X, Y
@@ -39,6 +44,7 @@ from evaluator.vehicle.plants import PSI, X, Y
 STATUSES = ("ok", "diverged", "left_road", "collision", "desync", "timeout", "error")
 COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_speed_residual",
                  "lane_departure", "collision")
+SUMO_RESIDUAL, COLLISION = COSIM_COLUMNS.index("sumo_residual"), COSIM_COLUMNS.index("collision")
 """Units: gap_leader, gap_follower [m] bumper to bumper (nan: none within 250 m); ttc [s] time
 to collision with the leader (inf when not closing); sumo_residual [m] distance between SUMO's
 ego front bumper and the plant's; sumo_speed_residual [m/s] SUMO's ego speed minus the plant's;
@@ -106,9 +112,10 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     with ``raise_user_errors`` an :class:`EvaluatorError` (bad input, SUMO not starting, a
     route the ego cannot be placed on) propagates instead, for the command line."""
     started = time.perf_counter()
-    recorder: TrajectoryRecorder | None = None
+    ego: EgoVehicle | None = None
     session: SumoSession | None = None
     status, message, t = "ok", "", 0.0
+    cosim_log = np.empty((0, len(COSIM_COLUMNS)))
     try:
         scenario = config.scenario
         tick = min(config.control_dt, config.sumo_dt)
@@ -117,18 +124,21 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         whole_ratio(tick, config.plant_dt, "SUMO or controller step / plant step")
         path = scenario.reference_path()
         start_s = scenario.start_s()
-        mu_override = config.mu
-        friction = (lambda s: mu_override) if mu_override is not None else scenario.friction_profile().friction_at
+        friction = FrictionProfile(default=config.mu) if config.mu is not None else scenario.friction_profile()
         speed = config.speed or scenario.speed()
         follower = speed.follower(path)
-        ego = config.ego(path=path, friction=friction, speed=follower,
-                         initial=InitialCondition(s=start_s, lateral_offset=config.initial_lateral_offset,
-                                                  heading_error=config.initial_heading_error),
-                         mu=defaults.ROAD_MU if mu_override is None else mu_override)
-        recorder = TrajectoryRecorder(ego.columns + COSIM_COLUMNS)
         duration = config.duration if config.duration is not None else scenario.end.duration
         end_s = path.length - config.vehicle.cg_to_front_bumper - 1.0 if scenario.end.route_end or duration is None else math.inf
         n_ticks = whole_ratio(duration, tick, "duration / step") if duration is not None else None
+        ego = config.ego(path=path, friction=friction, speed=follower,
+                         initial=InitialCondition(s=start_s, lateral_offset=config.initial_lateral_offset,
+                                                  heading_error=config.initial_heading_error),
+                         mu=defaults.ROAD_MU if config.mu is None else config.mu,
+                         log_rows=n_ticks // control_every + 1 if n_ticks is not None else None,
+                         traffic_aware=config.traffic_aware)
+        limits = Limits(config.limits.max_lateral_error, config.limits.max_heading_error,
+                        config.limits.desync_threshold, end_s)
+        cosim_log = np.full((len(ego.log), len(COSIM_COLUMNS)), np.nan)
 
         session = SumoSession(scenario.net_file, scenario.route_files, seed=config.seed,
                               step_length=config.sumo_dt, extra_options=scenario.sumo_options,
@@ -139,38 +149,26 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         departure = LaneDeparture(scenario.route_geometry(), scenario.lane_path(), config.vehicle)
         session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
         observation = session.step(ego.vx)
-        sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
         k = 0
         while True:
+            sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
+            state = SyncState(bool(sync[COLLISION]), bool(observation.lane_id), sync[SUMO_RESIDUAL],
+                              observation.gap_leader, observation.leader_speed)
+            first_row = ego.rows
+            result = ego.run_ticks(k, sumo_every, tick, n_ticks, limits, state)
+            if len(cosim_log) < len(ego.log):
+                cosim_log = np.concatenate((cosim_log, np.full((len(ego.log) - len(cosim_log), len(COSIM_COLUMNS)),
+                                                                np.nan)))
+            cosim_log[first_row:ego.rows] = sync
+            k = result.k
             t = k * tick
-            if k % control_every == 0:
-                row = ego.sense_and_control(t)
-                row.update(sync)
-                recorder.append(row)
-                status, message = _check(row, observation, config.limits)
-                if status != "ok":
-                    break
-                if row["s"] >= end_s:
-                    message = "end of route"
-                    break
-            if n_ticks is not None and k >= n_ticks:
-                message = "duration reached"
+            if result.code != seg.CONTINUE:
+                status, message = _ending(result, ego, observation, state.sumo_residual, config)
                 break
-            max_ax = math.inf
-            if config.traffic_aware and not math.isnan(observation.gap_leader):
-                max_ax = idm_acceleration(ego.vx, follower.target(t, ego.s), observation.gap_leader,
-                                          observation.leader_speed, speed.max_acceleration, speed.max_deceleration)
-            ego.advance(t, tick, max_ax)
-            if ego.diverged:
-                status, message = "diverged", f"non-finite state at t = {t + tick:.2f} s"
-                break
-            k += 1
-            if k % sumo_every == 0:
-                session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
-                observation = session.step(ego.vx)
-                sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
-            if k % 1000 == 0 and time.perf_counter() - started > config.limits.wall_time:
-                status, message = "timeout", f"wall-clock limit {config.limits.wall_time} s reached at t = {k * tick:.2f} s"
+            session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
+            observation = session.step(ego.vx)
+            if time.perf_counter() - started > config.limits.wall_time:
+                status, message = "timeout", f"wall-clock limit {config.limits.wall_time} s reached at t = {t:.2f} s"
                 break
     except EvaluatorError as error:
         if raise_user_errors:
@@ -181,34 +179,47 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     finally:
         if session is not None:
             session.close()
-    frame = recorder.to_frame() if recorder is not None else pd.DataFrame()
+    if ego is not None:
+        rows = ego.rows
+        frame = pd.DataFrame(np.concatenate((ego.log[:rows], cosim_log[:rows]), axis=1),
+                             columns=list(ego.columns + COSIM_COLUMNS))
+    else:
+        frame = pd.DataFrame()
     return RunResult(status, message, frame, time.perf_counter() - started, t)
 
 
-def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams, departure: bool) -> dict[str, float]:
-    """Residuals, gaps and flags of the last SUMO step for the next log row (``departure``:
-    the lane-departure flag of the pose placed in SUMO)."""
+def _ending(result, ego: EgoVehicle, observation, sumo_residual: float, config: RunConfig) -> tuple[str, str]:
+    """Status and message of a run that :meth:`EgoVehicle.run_ticks` stopped (``observation``
+    and ``sumo_residual`` [m] of the last SUMO step)."""
+    code, tick = result.code, min(config.control_dt, config.sumo_dt)
+    t = result.k * tick
+    row = ego.row(ego.rows - 1)
+    limits = config.limits
+    if code == seg.DURATION:
+        return "ok", "duration reached"
+    if code == seg.END_OF_ROUTE:
+        return "ok", "end of route"
+    if code == seg.DIVERGED:
+        return "diverged", f"non-finite state at t = {t + tick:.2f} s"
+    if code == seg.BAD_STEER:
+        return "diverged", f"controller {config.controller!r} returned steer {result.steer!r} at t = {t:.2f} s"
+    if code == seg.COLLISION:
+        return "collision", f"collision with {observation.collision_with} at t = {t:.2f} s"
+    if code == seg.LEFT_ROAD:
+        return "left_road", f"the ego is on no lane at t = {t:.2f} s (s = {row['s']:.1f} m)"
+    if code == seg.LATERAL_LIMIT:
+        return "diverged", f"|lateral error| {abs(row['lateral_error']):.2f} m > {limits.max_lateral_error} m at t = {t:.2f} s"
+    if code == seg.HEADING_LIMIT:
+        return "diverged", f"|heading error| {abs(row['heading_error']):.2f} rad > {limits.max_heading_error:.2f} rad at t = {t:.2f} s"
+    return "desync", f"SUMO's ego is {sumo_residual:.3f} m from the plant's at t = {t:.2f} s"
+
+
+def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams, departure: bool) -> np.ndarray:
+    """Residuals, gaps and flags of the last SUMO step (the COSIM_COLUMNS of the next log rows;
+    ``departure``: the lane-departure flag of the pose placed in SUMO)."""
     xf, yf = cg_to_front_bumper(ego.x[X], ego.x[Y], ego.x[PSI], vehicle.cg_to_front_bumper)
     closing = ego.vx - observation.leader_speed
     ttc = observation.gap_leader / closing if closing > 0 else math.inf
-    return {
-        "gap_leader": observation.gap_leader, "gap_follower": observation.gap_follower, "ttc": ttc,
-        "sumo_residual": math.hypot(observation.x - xf, observation.y - yf),
-        "sumo_speed_residual": observation.speed - ego.vx,
-        "lane_departure": float(departure), "collision": float(observation.collision),
-    }
-
-
-def _check(row: dict[str, float], observation, limits: RunLimits) -> tuple[str, str]:
-    t = row["t"]
-    if row["collision"]:
-        return "collision", f"collision with {observation.collision_with} at t = {t:.2f} s"
-    if not observation.lane_id:
-        return "left_road", f"the ego is on no lane at t = {t:.2f} s (s = {row['s']:.1f} m)"
-    if abs(row["lateral_error"]) > limits.max_lateral_error:
-        return "diverged", f"|lateral error| {abs(row['lateral_error']):.2f} m > {limits.max_lateral_error} m at t = {t:.2f} s"
-    if abs(row["heading_error"]) > limits.max_heading_error:
-        return "diverged", f"|heading error| {abs(row['heading_error']):.2f} rad > {limits.max_heading_error:.2f} rad at t = {t:.2f} s"
-    if row["sumo_residual"] > limits.desync_threshold:
-        return "desync", f"SUMO's ego is {row['sumo_residual']:.3f} m from the plant's at t = {t:.2f} s"
-    return "ok", ""
+    return np.array([observation.gap_leader, observation.gap_follower, ttc,
+                     math.hypot(observation.x - xf, observation.y - yf), observation.speed - ego.vx,
+                     float(departure), float(observation.collision)])

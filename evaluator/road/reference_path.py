@@ -35,6 +35,7 @@ import numpy as np
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import PathPoint, wrap_angle
+from evaluator.road.projection import project_on_samples, start_sample
 
 SAMPLE_SPACING = 0.5
 """Target spacing of the path samples [m]."""
@@ -230,6 +231,12 @@ class PolylinePath:
         self._cos = np.cos(self.heading).tolist()
         self._sin = np.sin(self.heading).tolist()
         self._kappa = self.curvature.tolist()
+        self.samples = (self.x, self.y, self._frozen(np.cos(self.heading)), self._frozen(np.sin(self.heading)),
+                        self.curvature)
+        """``(x, y, cos heading, sin heading, curvature)`` over the samples, the arrays
+        :func:`evaluator.road.projection.project_on_samples` reads."""
+        self.walk_window = self._window
+        """How many samples a projection may walk from its hint."""
 
     @staticmethod
     def _frozen(values: np.ndarray) -> np.ndarray:
@@ -347,60 +354,8 @@ class PolylinePath:
         continuously even where the path passes close to itself. Without a hint the walk
         starts at the nearest sample (use a hint on paths that cross themselves).
         """
-        xs, ys, cs, sn = self._xs, self._ys, self._cos, self._sin
-        last = self._last
         if s_hint is None:
-            k = int(np.argmin((self.x - x) ** 2 + (self.y - y) ** 2))
+            k = min(int(np.argmin((self.x - x) ** 2 + (self.y - y) ** 2)), self._last - 1)
         else:
-            k = int(s_hint * self._per_metre) if s_hint > 0.0 else 0
-        if k > last - 1:
-            k = last - 1
-        g = (x - xs[k]) * cs[k] + (y - ys[k]) * sn[k]
-        if g < 0.0:
-            low = k - self._window if k > self._window else 0
-            while k > low and g < 0.0:
-                k -= 1
-                g = (x - xs[k]) * cs[k] + (y - ys[k]) * sn[k]
-            if k == 0 and g < 0.0:
-                return self._beyond_end(0, x, y, yaw)
-        else:
-            high = k + self._window if k + self._window < last - 1 else last - 1
-            while k < high:
-                j = k + 1
-                if (x - xs[j]) * cs[j] + (y - ys[j]) * sn[j] < 0.0:
-                    break
-                k = j
-            if k == last - 1 and (x - xs[last]) * cs[last] + (y - ys[last]) * sn[last] >= 0.0:
-                return self._beyond_end(last, x, y, yaw)
-        # Foot point on segment k: (P - p(u)) . t(u) = 0 with p and t linear in u: a u^2 + b u + c = 0.
-        x0, y0, c0, s0 = xs[k], ys[k], cs[k], sn[k]
-        dx, dy, dc, ds = xs[k + 1] - x0, ys[k + 1] - y0, cs[k + 1] - c0, sn[k + 1] - s0
-        ax, ay = x - x0, y - y0
-        c = ax * c0 + ay * s0
-        b = ax * dc + ay * ds - (dx * c0 + dy * s0)
-        a = -(dx * dc + dy * ds)
-        root = b * b - 4.0 * a * c
-        denominator = math.sqrt(root) - b if root > 0.0 else -b
-        u = 2.0 * c / denominator if denominator > 0.0 else 1.0
-        if u < 0.0:
-            u = 0.0
-        elif u > 1.0:
-            u = 1.0
-        tx, ty = c0 + u * dc, s0 + u * ds
-        norm = math.hypot(tx, ty)
-        tx, ty = tx / norm, ty / norm
-        heading = math.atan2(ty, tx)
-        if heading >= math.pi:
-            heading -= 2.0 * math.pi
-        kappa = self._kappa[k]
-        kappa += u * (self._kappa[k + 1] - kappa)
-        return PathPoint((k + u) * self.spacing, (ay - u * dy) * tx - (ax - u * dx) * ty,
-                         (yaw - heading + math.pi) % (2.0 * math.pi) - math.pi, heading, kappa)
-
-    def _beyond_end(self, k: int, x: float, y: float, yaw: float) -> PathPoint:
-        """Projection onto the straight continuation of the path beyond sample ``k`` (0 or last)."""
-        tx, ty = self._cos[k], self._sin[k]
-        rx, ry = x - self._xs[k], y - self._ys[k]
-        heading = wrap_angle(math.atan2(ty, tx))
-        return PathPoint(s=k * self.spacing + rx * tx + ry * ty, lateral_error=ry * tx - rx * ty,
-                         heading_error=wrap_angle(yaw - heading), heading=heading, curvature=0.0)
+            k = start_sample(s_hint, self._per_metre, self._last)
+        return PathPoint(*project_on_samples(*self.samples, self.spacing, self._window, k, x, y, yaw))

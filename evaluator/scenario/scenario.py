@@ -35,7 +35,7 @@ Unknown keys are errors; every error is a :class:`ScenarioError` naming the file
 
 from __future__ import annotations
 
-import bisect
+import functools
 import math
 import os
 import xml.etree.ElementTree as ElementTree
@@ -44,10 +44,12 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping, Sequence
 
+import numpy as np
 import yaml
 
 from evaluator.errors import ConfigError, ScenarioError
 from evaluator.resources import catalogue_root
+from evaluator.road.friction import friction_law
 from evaluator.road.reference_path import LateralOffset, PolylinePath
 from evaluator.road.sumo_route import RouteGeometry, read_network, route_geometry, route_reference_path
 from evaluator.speed import SpeedProfile, parse_speed_profile
@@ -145,12 +147,15 @@ class FrictionProfile:
     ends: tuple[float, ...] = ()
     mu: tuple[float, ...] = ()
 
+    @functools.cached_property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(starts, ends, mu)`` as float arrays (what :func:`friction_law` reads)."""
+        return (np.array(self.starts, dtype=float), np.array(self.ends, dtype=float),
+                np.array(self.mu, dtype=float))
+
     def friction_at(self, s: float) -> float:
-        """Friction coefficient at arc length ``s`` [m]."""
-        i = bisect.bisect_right(self.starts, s) - 1
-        if i >= 0 and s < self.ends[i]:
-            return self.mu[i]
-        return self.default
+        """Friction coefficient at arc length ``s`` [m] (:func:`friction_law`)."""
+        return friction_law(*self.arrays, self.default, s)
 
 
 @dataclass(frozen=True)

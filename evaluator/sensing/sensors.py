@@ -22,6 +22,7 @@ from evaluator.errors import ConfigError
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.validation import require_finite, require_non_negative, whole_ratio
 from evaluator.sensing.estimation import KalmanParams, SideslipKalmanFilter
+from evaluator.sensing.noise import noisy_value
 
 
 
@@ -68,34 +69,48 @@ class Sensors:
         if mode == "estimated" and estimator is None:
             raise ConfigError("sensing mode 'estimated' needs an estimator")
         self.mode = mode
+        self.mode_code = SENSING_MODES.index(mode)
         self.noise = noise
         self.rng = rng
         self.estimator = estimator
-        self._delay_steps = (whole_ratio(noise.delay, dt, "sensor delay / controller step")
-                             if mode != "ideal" and noise.delay > 0 else 0)
-        self._buffer: deque[tuple[Measurement, float, float]] = deque(maxlen=self._delay_steps + 1)
+        self.delay_steps = (whole_ratio(noise.delay, dt, "sensor delay / controller step")
+                            if mode != "ideal" and noise.delay > 0 else 0)
+        self.noise_vector = np.array([noise.yaw_rate_std, noise.lateral_error_std, noise.heading_error_std,
+                                      noise.speed_std, noise.yaw_rate_bias, noise.lateral_error_bias,
+                                      noise.heading_error_bias, noise.speed_bias])
+        """Standard deviations then biases of yaw rate, lateral error, heading error and speed."""
+        self._buffer: deque[tuple[Measurement, float, float]] = deque(maxlen=self.delay_steps + 1)
 
     def reset(self) -> None:
         self._buffer.clear()
         if self.estimator is not None:
             self.estimator.reset()
 
+    def draw(self, steps: int) -> np.ndarray:
+        """The standard normal draws of the next ``steps`` measurements, shape (steps, 4), from
+        the run's generator (drawn ahead: the same numbers as one draw per measurement);
+        zeros in mode ``ideal``, which draws nothing."""
+        if self.mode == "ideal":
+            return np.zeros((steps, 4))
+        return self.rng.standard_normal((steps, 4))
+
     def measure(self, truth: Measurement, steer: float, curvature: float) -> Measurement:
         """The measurement at ``truth.t`` from the true signals ``truth``; ``steer`` [rad] is
-        the road-wheel angle and ``curvature`` [1/m] the path curvature (estimator inputs)."""
+        the road-wheel angle and ``curvature`` [1/m] the path curvature (estimator inputs).
+        The same law as the compiled loop's (:func:`evaluator.segment.observe`)."""
         if self.mode == "ideal":
             return truth
         sample = (truth, steer, curvature)
         if not self._buffer:
-            self._buffer.extend([sample] * (self._delay_steps + 1))
+            self._buffer.extend([sample] * (self.delay_steps + 1))
         else:
             self._buffer.append(sample)
         old, old_steer, old_curvature = self._buffer[0]
-        n, draw = self.noise, self.rng.standard_normal(4)
-        yaw_rate = old.yaw_rate + n.yaw_rate_bias + n.yaw_rate_std * draw[0]
-        lateral_error = old.lateral_error + n.lateral_error_bias + n.lateral_error_std * draw[1]
-        heading_error = old.heading_error + n.heading_error_bias + n.heading_error_std * draw[2]
-        vx = old.vx + n.speed_bias + n.speed_std * draw[3]
+        n, draw = self.noise_vector, self.draw(1)[0]
+        yaw_rate = noisy_value(old.yaw_rate, n[4], n[0], draw[0])
+        lateral_error = noisy_value(old.lateral_error, n[5], n[1], draw[1])
+        heading_error = noisy_value(old.heading_error, n[6], n[2], draw[2])
+        vx = noisy_value(old.vx, n[7], n[3], draw[3])
         if self.mode == "noisy":
             beta, lateral_error_rate = old.beta, old.lateral_error_rate
         else:

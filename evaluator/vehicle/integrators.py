@@ -11,31 +11,25 @@ import numpy as np
 from numba import njit
 
 from evaluator.vehicle.actuator import actuator_step
-from evaluator.vehicle.plants import STATE_SIZE, derivatives, lateral_acceleration
+from evaluator.vehicle.plants import STATE_SIZE, lateral_acceleration, rates
 
 
 @njit(cache=True)
 def rk4_step(model: int, x: np.ndarray, delta: float, vx: float, ax: float, mu: float,
              p: np.ndarray, h: float) -> None:
-    """One classical Runge-Kutta step of length ``h`` [s], in place on ``x``."""
-    k1 = np.empty(STATE_SIZE)
-    k2 = np.empty(STATE_SIZE)
-    k3 = np.empty(STATE_SIZE)
-    k4 = np.empty(STATE_SIZE)
-    tmp = np.empty(STATE_SIZE)
-    derivatives(model, x, delta, vx, ax, mu, p, k1)
+    """One classical Runge-Kutta step of length ``h`` [s], in place on ``x`` (no allocation:
+    the stages are tuples of :func:`evaluator.vehicle.plants.rates`)."""
+    x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
     vx_mid = vx + 0.5 * h * ax
-    for i in range(STATE_SIZE):
-        tmp[i] = x[i] + 0.5 * h * k1[i]
-    derivatives(model, tmp, delta, vx_mid, ax, mu, p, k2)
-    for i in range(STATE_SIZE):
-        tmp[i] = x[i] + 0.5 * h * k2[i]
-    derivatives(model, tmp, delta, vx_mid, ax, mu, p, k3)
-    for i in range(STATE_SIZE):
-        tmp[i] = x[i] + h * k3[i]
-    derivatives(model, tmp, delta, vx + h * ax, ax, mu, p, k4)
-    for i in range(STATE_SIZE):
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    k1 = rates(model, x2, x3, x4, delta, vx, ax, mu, p)
+    k2 = rates(model, x2 + 0.5 * h * k1[2], x3 + 0.5 * h * k1[3], x4 + 0.5 * h * k1[4], delta, vx_mid, ax, mu, p)
+    k3 = rates(model, x2 + 0.5 * h * k2[2], x3 + 0.5 * h * k2[3], x4 + 0.5 * h * k2[4], delta, vx_mid, ax, mu, p)
+    k4 = rates(model, x2 + h * k3[2], x3 + h * k3[3], x4 + h * k3[4], delta, vx + h * ax, ax, mu, p)
+    x[0] = x0 + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+    x[1] = x1 + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+    x[2] = x2 + h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+    x[3] = x3 + h / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+    x[4] = x4 + h / 6.0 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
 
 
 @njit(cache=True)

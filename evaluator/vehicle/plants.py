@@ -77,33 +77,35 @@ def axle_forces(model: int, vy: float, r: float, delta: float, vx: float, ax: fl
 
 
 @njit(cache=True)
-def derivatives(model: int, x: np.ndarray, delta: float, vx: float, ax: float, mu: float,
-                p: np.ndarray, out: np.ndarray) -> None:
-    """Write ``dx/dt`` of the plant ``model`` into ``out``."""
-    psi, vy, r = x[PSI], x[VY], x[R]
+def rates(model: int, psi: float, vy: float, r: float, delta: float, vx: float, ax: float, mu: float,
+          p: np.ndarray) -> tuple[float, float, float, float, float]:
+    """``dx/dt`` of the plant ``model`` in the state order ``X, Y, PSI, VY, R`` (the
+    right-hand side depends on the state through ``psi``, ``vy`` and ``r`` only)."""
     c, s = math.cos(psi), math.sin(psi)
-    out[X] = vx * c - vy * s
-    out[Y] = vx * s + vy * c
-    out[PSI] = r
+    dx = vx * c - vy * s
+    dy = vx * s + vy * c
     Lf, Lr = p[P_LF], p[P_LR]
     if vx < LOW_SPEED:
         L = Lf + Lr
         tan_delta = math.tan(delta)
         beta_k = math.atan(Lr * tan_delta / L)
-        out[VY] = (vx * math.tan(beta_k) - vy) / LOW_SPEED_RELAXATION
-        out[R] = (vx * math.cos(beta_k) * tan_delta / L - r) / LOW_SPEED_RELAXATION
-        return
+        return (dx, dy, r, (vx * math.tan(beta_k) - vy) / LOW_SPEED_RELAXATION,
+                (vx * math.cos(beta_k) * tan_delta / L - r) / LOW_SPEED_RELAXATION)
     Fyf, Fyr = axle_forces(model, vy, r, delta, vx, ax, mu, p)
     if model == NONLINEAR:
         Fyf *= math.cos(delta)
-    out[VY] = (Fyf + Fyr) / p[P_M] - vx * r
-    out[R] = (Lf * Fyf - Lr * Fyr) / p[P_IZ]
+    return dx, dy, r, (Fyf + Fyr) / p[P_M] - vx * r, (Lf * Fyf - Lr * Fyr) / p[P_IZ]
+
+
+@njit(cache=True)
+def derivatives(model: int, x: np.ndarray, delta: float, vx: float, ax: float, mu: float,
+                p: np.ndarray, out: np.ndarray) -> None:
+    """Write ``dx/dt`` of the plant ``model`` into ``out`` (:func:`rates`)."""
+    out[X], out[Y], out[PSI], out[VY], out[R] = rates(model, x[PSI], x[VY], x[R], delta, vx, ax, mu, p)
 
 
 @njit(cache=True)
 def lateral_acceleration(model: int, x: np.ndarray, delta: float, vx: float, ax: float,
                          mu: float, p: np.ndarray) -> float:
     """Lateral acceleration of the centre of gravity in the body frame, ``vy_dot + vx r`` [m/s^2]."""
-    out = np.empty(STATE_SIZE)
-    derivatives(model, x, delta, vx, ax, mu, p, out)
-    return out[VY] + vx * x[R]
+    return rates(model, x[PSI], x[VY], x[R], delta, vx, ax, mu, p)[VY] + vx * x[R]

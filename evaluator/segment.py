@@ -1,0 +1,214 @@
+"""The inner loop between two SUMO syncs: sensing, controller, actuator and plant, compiled.
+
+One *tick* is ``min(control_dt, sumo_dt)``. At a control step the loop projects the plant's
+pose on the path, looks up the friction, logs the true signals, measures them
+(:func:`observe`: delay, pre-drawn noise, Kalman filter), runs the controller and checks the
+limits (:func:`check`); every tick it sets the acceleration (speed follower, traffic-aware IDM
+cap, friction circle) and integrates the actuator and the plant sub-steps
+(:func:`advance_tick`). Each of these is a numba-compiled function of floats and arrays, and
+each law inside them (projection, friction, Kalman step, controller, actuator, plant
+right-hand side, speed follower) is written once, in its own module.
+
+:func:`run_ticks` runs the ticks up to the next SUMO sync in one compiled call for the
+built-in controllers (:mod:`controllers.compiled`); :class:`evaluator.ego.EgoVehicle` runs the
+same functions from Python, with one Python call of the controller per control step, for
+plug-ins and preview controllers. The log is a preallocated float array with the columns of
+:data:`evaluator.trajectory.BASE_COLUMNS` then the controller's diagnostics; row ``j`` is
+control step ``j``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from controllers.compiled import control_law
+from evaluator.longitudinal import friction_limited_acceleration
+from evaluator.road.friction import friction_law
+from evaluator.road.projection import project_on_samples, start_sample
+from evaluator.analysis.transfer import BETA, E_DOT
+from evaluator.sensing.estimation import kalman_step
+from evaluator.sensing.noise import noisy_value
+from evaluator.speed import follower_acceleration, follower_target, idm_law
+from evaluator.trajectory import BASE_COLUMNS
+from evaluator.vehicle.integrators import advance
+from evaluator.vehicle.params import GRAVITY
+from evaluator.vehicle.plants import PSI, R, VY, X, Y
+
+# Log columns.
+(C_T, C_X, C_Y, C_YAW, C_VX, C_VY, C_AX, C_YAW_RATE, C_BETA, C_AY, C_S, C_E, C_E_DOT, C_PSI_E, C_RHO,
+ C_YAW_RATE_REF, C_STEER_CMD, C_STEER, C_MU, C_MEAS_YAW_RATE, C_MEAS_BETA, C_MEAS_E, C_MEAS_E_DOT,
+ C_MEAS_PSI_E, C_CONTROLLER_TIME) = range(len(BASE_COLUMNS))
+C_DIAGNOSTICS = len(BASE_COLUMNS)
+"""First column of the controller's diagnostics."""
+
+# The ego's scalar state (a float vector shared by both callers); E_MEAS_VX is the speed the
+# controller was given at the last control step.
+E_VX, E_AX, E_DELTA, E_DELTA_CMD, E_S, E_MU, E_AY, E_MEAS_VX = range(8)
+EGO_SIZE = 8
+
+# Sensing modes (the order of evaluator.sensing.modes.SENSING_MODES).
+IDEAL, NOISY, ESTIMATED = range(3)
+# Noise vector: standard deviations then biases of yaw rate, lateral error, heading error, speed.
+N_STD, N_BIAS = 0, 4
+
+# What ends a run of ticks.
+(CONTINUE, COLLISION, LEFT_ROAD, LATERAL_LIMIT, HEADING_LIMIT, DESYNC, END_OF_ROUTE, DURATION,
+ DIVERGED, BAD_STEER, LOG_FULL) = range(11)
+
+
+@njit(cache=True)
+def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: float, psi_e: float, rho: float,
+            mu: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
+            kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, log: np.ndarray) -> None:
+    """Log control step ``j`` at time ``t`` [s] with the pose's projection (s [m], e [m],
+    psi_e [rad], rho [1/m]) and friction ``mu``, and what the controller is given.
+
+    The measurement of step ``j`` is the truth of step ``max(j - delay, 0)`` (the first sample
+    is repeated until the delay is filled) with bias and noise ``draws[j]``; in mode
+    ESTIMATED the Kalman filter, fed the delayed wheel angle and curvature, gives the
+    sideslip and the lateral-error rate. Ideal sensing passes the truth."""
+    x, y, yaw, vy, r = plant[X], plant[Y], plant[PSI], plant[VY], plant[R]
+    ego[E_S] = s
+    ego[E_MU] = mu
+    vx = ego[E_VX]
+    row = log[j]
+    row[C_T], row[C_X], row[C_Y], row[C_YAW], row[C_VX], row[C_VY] = t, x, y, yaw, vx, vy
+    row[C_AX], row[C_YAW_RATE], row[C_BETA], row[C_AY] = ego[E_AX], r, math.atan2(vy, vx), ego[E_AY]
+    row[C_S], row[C_E], row[C_PSI_E], row[C_RHO] = s, e, psi_e, rho
+    row[C_E_DOT] = vx * math.sin(psi_e) + vy * math.cos(psi_e)  # Frenet frame, exact for any curvature
+    row[C_YAW_RATE_REF] = vx * rho
+    row[C_STEER], row[C_MU] = ego[E_DELTA], mu
+    if mode == IDEAL:
+        row[C_MEAS_YAW_RATE], row[C_MEAS_BETA], row[C_MEAS_E] = r, row[C_BETA], e
+        row[C_MEAS_E_DOT], row[C_MEAS_PSI_E] = row[C_E_DOT], psi_e
+        ego[E_MEAS_VX] = vx
+        return
+    old = log[max(j - delay, 0)]
+    d = draws[j]
+    yaw_rate = noisy_value(old[C_YAW_RATE], noise[N_BIAS], noise[N_STD], d[0])
+    lateral_error = noisy_value(old[C_E], noise[N_BIAS + 1], noise[N_STD + 1], d[1])
+    heading_error = noisy_value(old[C_PSI_E], noise[N_BIAS + 2], noise[N_STD + 2], d[2])
+    speed = noisy_value(old[C_VX], noise[N_BIAS + 3], noise[N_STD + 3], d[3])
+    row[C_MEAS_YAW_RATE], row[C_MEAS_E], row[C_MEAS_PSI_E] = yaw_rate, lateral_error, heading_error
+    if mode == NOISY:
+        row[C_MEAS_BETA], row[C_MEAS_E_DOT] = old[C_BETA], old[C_E_DOT]
+    else:
+        kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed, old[C_STEER], old[C_RHO], yaw_rate,
+                    lateral_error, heading_error, True)
+        kalman_started[0] = True
+        row[C_MEAS_BETA], row[C_MEAS_E_DOT] = kalman_x[BETA], kalman_x[E_DOT]
+    ego[E_MEAS_VX] = speed
+
+
+@njit(cache=True)
+def command(j: int, steer: float, ego: np.ndarray, log: np.ndarray) -> None:
+    """Hold the controller's ``steer`` [rad] from control step ``j`` on."""
+    log[j, C_STEER_CMD] = steer
+    ego[E_DELTA_CMD] = steer
+
+
+@njit(cache=True)
+def check(j: int, log: np.ndarray, collision: bool, on_lane: bool, sumo_residual: float,
+          max_lateral_error: float, max_heading_error: float, desync_threshold: float, end_s: float) -> int:
+    """What ends the run at control step ``j`` (CONTINUE: nothing), in this order: a
+    collision or the ego on no lane at the last SUMO sync, the lateral or heading error over
+    its limit, SUMO's ego farther than ``desync_threshold`` [m] from the plant's at the last
+    sync, the end of the route (``s >= end_s`` [m])."""
+    row = log[j]
+    if collision:
+        return COLLISION
+    if not on_lane:
+        return LEFT_ROAD
+    if abs(row[C_E]) > max_lateral_error:
+        return LATERAL_LIMIT
+    if abs(row[C_PSI_E]) > max_heading_error:
+        return HEADING_LIMIT
+    if sumo_residual > desync_threshold:
+        return DESYNC
+    if row[C_S] >= end_s:
+        return END_OF_ROUTE
+    return CONTINUE
+
+
+@njit(cache=True)
+def advance_tick(t: float, tick: float, substeps: int, plant_dt: float, plant: np.ndarray, ego: np.ndarray,
+                 model: int, p: np.ndarray, time_constant: float, rate_max: float, angle_max: float,
+                 kind: int, breakpoints: np.ndarray, speeds: np.ndarray, constant: float,
+                 max_acceleration: float, max_deceleration: float, traffic_aware: bool, gap_leader: float,
+                 leader_speed: float, idm: np.ndarray) -> bool:
+    """Move the true motion from ``t`` by one ``tick`` [s] (``substeps`` plant steps of
+    ``plant_dt``) with the held command; False once the state is no longer finite.
+
+    The acceleration is the speed follower's, capped by the IDM behind the leader of the last
+    SUMO sync (``traffic_aware``, ``idm = (min_gap, time_headway, exponent)``), then by the
+    friction circle left by the lateral acceleration; the speed never drops below zero."""
+    vx = ego[E_VX]
+    max_ax = math.inf
+    if traffic_aware and not math.isnan(gap_leader):
+        max_ax = idm_law(vx, follower_target(kind, breakpoints, speeds, constant, t, ego[E_S]), gap_leader,
+                         leader_speed, max_acceleration, max_deceleration, idm[0], idm[1], idm[2])
+    ax = follower_acceleration(kind, breakpoints, speeds, constant, max_acceleration, max_deceleration,
+                               t, ego[E_S], vx, tick)
+    ax = friction_limited_acceleration(min(ax, max_ax), ego[E_AY], ego[E_MU], GRAVITY)
+    ax = max(ax, -vx / tick)
+    ego[E_AX] = ax
+    delta, ay = advance(model, plant, ego[E_DELTA], ego[E_DELTA_CMD], vx, ax, ego[E_MU], p, time_constant,
+                        rate_max, angle_max, plant_dt, substeps)
+    ego[E_DELTA], ego[E_AY] = delta, ay
+    ego[E_VX] = vx + ax * tick
+    return math.isfinite(delta)
+
+
+@njit(cache=True)
+def run_ticks(k0: int, n: int, control_every: int, last_tick: int, tick: float, control_dt: float,
+              substeps: int, plant_dt: float, plant: np.ndarray, ego: np.ndarray, model: int, p: np.ndarray,
+              actuator: np.ndarray, xs: np.ndarray, ys: np.ndarray, cs: np.ndarray, sn: np.ndarray,
+              kappa: np.ndarray, spacing: float, window: int, per_metre: float,
+              friction_starts: np.ndarray, friction_ends: np.ndarray, friction_mu: np.ndarray,
+              friction_default: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray,
+              kalman: np.ndarray, kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray,
+              law: int, gains: np.ndarray, law_model: np.ndarray, law_state: np.ndarray, diag: np.ndarray,
+              kind: int, breakpoints: np.ndarray, speeds: np.ndarray, constant: float, max_acceleration: float,
+              max_deceleration: float, traffic_aware: bool, gap_leader: float, leader_speed: float,
+              idm: np.ndarray, collision: bool, on_lane: bool, sumo_residual: float, limits: np.ndarray,
+              end_s: float, log: np.ndarray) -> tuple[int, int]:
+    """Ticks ``k0 .. k0 + n - 1`` with the built-in law ``law`` (:func:`controllers.compiled.control_law`);
+    returns (what ended them, the tick it happened at or ``k0 + n``). ``last_tick`` is the
+    tick of the duration (-1: none); ``limits = (max_lateral_error, max_heading_error,
+    desync_threshold)``; LOG_FULL asks the caller for a longer log and the same call again."""
+    last = len(xs) - 1
+    for k in range(k0, k0 + n):
+        t = k * tick
+        if k % control_every == 0:
+            j = k // control_every
+            if j >= len(log):
+                return LOG_FULL, k
+            s, e, psi_e, _, rho = project_on_samples(xs, ys, cs, sn, kappa, spacing, window,
+                                                     start_sample(ego[E_S], per_metre, last),
+                                                     plant[X], plant[Y], plant[PSI])
+            mu = friction_law(friction_starts, friction_ends, friction_mu, friction_default, s)
+            observe(j, t, plant, ego, s, e, psi_e, rho, mu, mode, delay, noise, draws, kalman, kalman_x, kalman_p,
+                    kalman_started, log)
+            row = log[j]
+            steer = control_law(law, gains, law_model, law_state, ego[E_MEAS_VX], row[C_MEAS_YAW_RATE],
+                                row[C_MEAS_BETA], row[C_MEAS_E], row[C_MEAS_E_DOT], row[C_MEAS_PSI_E], rho,
+                                control_dt, diag)
+            row[C_CONTROLLER_TIME] = np.nan
+            for i in range(len(diag)):
+                row[C_DIAGNOSTICS + i] = diag[i]
+            command(j, steer, ego, log)
+            if not math.isfinite(steer):
+                return BAD_STEER, k
+            code = check(j, log, collision, on_lane, sumo_residual, limits[0], limits[1], limits[2], end_s)
+            if code != CONTINUE:
+                return code, k
+        if last_tick >= 0 and k >= last_tick:
+            return DURATION, k
+        if not advance_tick(t, tick, substeps, plant_dt, plant, ego, model, p, actuator[0], actuator[1],
+                            actuator[2], kind, breakpoints, speeds, constant, max_acceleration, max_deceleration,
+                            traffic_aware, gap_leader, leader_speed, idm):
+            return DIVERGED, k
+    return CONTINUE, k0 + n

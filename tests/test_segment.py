@@ -1,0 +1,83 @@
+"""The compiled inner loop (evaluator.segment) against the same laws called from Python (issue 10)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from controllers.base import ControllerModel, Measurement
+from controllers.compiled import compiled_law
+from controllers.registry import create_controller
+from controllers.smc import SMCGains, SuperTwistingSMC
+from evaluator.cosim.loop import RunConfig, run_cosim
+from evaluator.ego import EgoVehicle, InitialCondition
+from evaluator.scenario import load_scenario
+from evaluator.scenario.scenario import FrictionProfile
+from evaluator.sensing.sensors import SensorNoise, make_sensors
+from evaluator.speed import SpeedProfile
+from evaluator.vehicle.actuator import ActuatorParams
+from evaluator.vehicle.params import vehicle_preset
+
+SEDAN = vehicle_preset("rajamani_sedan")
+NOMINAL = ControllerModel(SEDAN, 1.0)
+TIMING = ["controller_time"]
+
+
+def cosim(controller, compiled, **overrides):
+    scenario = dataclasses.replace(load_scenario("paper_circuit"), route_files=())
+    fields = dict(scenario=scenario, controller=controller, vehicle=SEDAN, controller_model=ControllerModel(SEDAN, 0.9),
+                  sensing="estimated", duration=6.0, seed=5, initial_lateral_offset=0.2, compiled=compiled)
+    fields.update(overrides)
+    return run_cosim(RunConfig(**fields))
+
+
+@pytest.mark.parametrize("controller", ["smc", "ii", "pbc_pi", "stanley"])
+def test_compiled_loop_and_python_loop_give_the_same_time_series(controller):
+    # The paper's sensing (delay, noise, Kalman filter), the nonlinear plant at 1 kHz, the
+    # controller at 100 Hz and SUMO at 10 Hz: once in one compiled call per SUMO step, once with
+    # the controller's Python class called every control step (as for a plug-in).
+    compiled, python = cosim(controller, True), cosim(controller, False)
+    assert compiled.status == python.status == "ok", (compiled.message, python.message)
+    a, b = compiled.timeseries.drop(columns=TIMING), python.timeseries.drop(columns=TIMING)
+    assert list(a.columns) == list(b.columns) and len(a) == len(b) == 601
+    np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0.0, atol=1e-12)  # nan and inf at the same places
+    assert compiled.timeseries.controller_time.isna().all()  # compiled laws are not timed per call
+    assert (python.timeseries.controller_time > 0).all()
+
+
+def test_built_in_laws_are_compiled_and_plug_ins_are_not():
+    smc = create_controller("smc", NOMINAL, {})
+    assert compiled_law(smc) == smc.law_code
+
+    class MySMC(SuperTwistingSMC):  # a user's subclass: its step may differ, so it runs from Python
+        pass
+
+    assert compiled_law(MySMC(NOMINAL, SMCGains())) is None
+
+
+def test_pre_drawn_noise_and_compiled_sensing_equal_the_per_step_sensors():
+    # The compiled loop draws the whole run's noise ahead and measures from its log; the Sensors
+    # class draws once per measurement and keeps its own delay buffer. Fed the truth the loop
+    # logged, with the same seed, the Sensors class must give the same measurements.
+    path = load_scenario("paper_circuit").reference_path()
+    noise = SensorNoise(yaw_rate_bias=0.002, delay=0.03)
+
+    def sensors():
+        return make_sensors("estimated", noise, np.random.default_rng(11), 0.01, NOMINAL)
+
+    ego = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=ActuatorParams.for_vehicle(SEDAN),
+                     controller=create_controller("ii", NOMINAL, {}), sensors=sensors(), path=path,
+                     friction=FrictionProfile(default=1.0), speed=SpeedProfile(type="constant", speed=15.0).follower(path),
+                     plant_dt=0.001, control_dt=0.01, initial=InitialCondition(s=5.0, lateral_offset=0.3),
+                     log_rows=301)
+    assert ego.compiled
+    ego.run_ticks(0, 301, 0.01, last_tick=300)
+    log = {name: ego.log[:ego.rows, i] for i, name in enumerate(ego.columns)}
+    reference = sensors()
+    reference.reset()
+    for j in range(ego.rows):
+        truth = Measurement(log["t"][j], log["vx"][j], log["yaw_rate"][j], log["beta"][j], log["lateral_error"][j],
+                            log["lateral_error_rate"][j], log["heading_error"][j])
+        measured = reference.measure(truth, log["steer"][j], log["curvature_ref"][j])
+        for field in ("yaw_rate", "beta", "lateral_error", "lateral_error_rate", "heading_error"):
+            assert getattr(measured, field) == pytest.approx(log[f"meas_{field}"][j], abs=1e-12), (j, field)
