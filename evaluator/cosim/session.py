@@ -25,6 +25,7 @@ from typing import NamedTuple, Sequence
 from evaluator.cosim.bodies import Body, body_from_front, distance, overlap
 from evaluator.cosim.frames import cg_to_front_bumper, sumo_angle_to_yaw, yaw_to_sumo_angle
 from evaluator.errors import SimulationError, one_line
+from evaluator.scenario.permissions import EGO_VCLASS
 from evaluator.vehicle.params import VehicleParams
 
 EGO_ID = "ego"
@@ -96,6 +97,7 @@ class SumoSession:
         """Insert the ego on ``route_edges`` (its full route) with a type of the vehicle's size."""
         sumo = self._sumo
         sumo.vehicletype.copy("DEFAULT_VEHTYPE", EGO_TYPE)
+        sumo.vehicletype.setVehicleClass(EGO_TYPE, EGO_VCLASS)
         sumo.vehicletype.setLength(EGO_TYPE, vehicle.length)
         sumo.vehicletype.setWidth(EGO_TYPE, vehicle.width)
         sumo.vehicletype.setSpeedFactor(EGO_TYPE, 2.0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shlex
 from pathlib import Path
 
 from evaluator.errors import ScenarioError
@@ -47,6 +48,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     road.add_argument("--connections", type=Path, help="plain-XML connections (.con.xml), optional")
     road.add_argument("--osm", type=Path, help="an OpenStreetMap extract (.osm)")
     road.add_argument("--opendrive", type=Path, help="an OpenDRIVE file (.xodr)")
+    imports = new.add_argument_group("what an import keeps (--osm, --opendrive; --types and --netconvert-options "
+                                     "also for plain XML)")
+    imports.add_argument("--keep-vclass", nargs="+", metavar="CLASS",
+                         help="keep the edges that allow one of these SUMO vehicle classes (OSM default: passenger)")
+    imports.add_argument("--keep-types", nargs="+", metavar="TYPE", default=[],
+                         help="keep only edges of these types, e.g. highway.raceway (then no class filter "
+                              "unless --keep-vclass is given)")
+    imports.add_argument("--types", type=Path, metavar="FILE",
+                         help="a SUMO type file (.typ.xml) loaded after SUMO's own type map, e.g. to let the ego "
+                              "(passenger) use a road type")
+    imports.add_argument("--netconvert-options", metavar="OPTIONS", default="",
+                         help='extra netconvert options as one string, e.g. --netconvert-options="--geometry.remove"')
     route = new.add_argument_group("ego route (--route, or --from and --to)")
     route.add_argument("--route", nargs="+", metavar="EDGE", default=[], help="the route's edges in driving order")
     route.add_argument("--from", dest="from_edge", metavar="EDGE", help="first edge of the shortest route")
@@ -121,7 +134,7 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_new(args: argparse.Namespace) -> int:
-    from evaluator.scenario.new import EgoInput, RoadInput, new_scenario
+    from evaluator.scenario.new import EgoInput, ImportOptions, RoadInput, new_scenario
 
     road = RoadInput(net=args.net, nodes=args.nodes, edges=args.edges, connections=args.connections, osm=args.osm,
                      opendrive=args.opendrive)
@@ -131,8 +144,16 @@ def run_new(args: argparse.Namespace) -> int:
     from evaluator.scenario.scenario import USER_FOLDER
 
     dest = args.dest if args.dest is not None else USER_FOLDER
-    scenario, report = new_scenario(args.name, road, ego, root=dest, traffic=tuple(args.traffic),
-                                    description=args.description)
+    try:
+        extra = tuple(shlex.split(args.netconvert_options))
+    except ValueError as error:
+        raise ScenarioError(f"scenario new: --netconvert-options: {error}") from None
+    imports = ImportOptions(keep_vclasses=tuple(args.keep_vclass) if args.keep_vclass else None,
+                            keep_types=tuple(args.keep_types), types=args.types, netconvert_options=extra)
+    scenario, report, dropped = new_scenario(args.name, road, ego, root=dest, traffic=tuple(args.traffic),
+                                             description=args.description, imports=imports)
+    for item in dropped:
+        print(f"dropped: {item}")
     print(report.to_markdown(), end="")
     print(f"created {scenario.folder} (scenario.yaml, {scenario.net_file.name}, check.md, check.png)")
     return 0 if report.passed else 1

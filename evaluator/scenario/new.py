@@ -4,13 +4,17 @@ The road comes as a SUMO network (used as given), as plain XML (nodes, edges, op
 connections), as an OpenStreetMap extract or as an OpenDRIVE file; netconvert builds the
 network from the last three. The ego route is a list of edges or the shortest route between
 two edges. The new folder gets copies of the inputs, the network, ``scenario.yaml`` and the
-check report (``check.md``, ``check.png``).
+check report (``check.md``, ``check.png``). Imports keep what :class:`ImportOptions` says
+(road types, vehicle classes, a type file, extra netconvert options) and report the OSM road
+types they dropped (:mod:`evaluator.scenario.road_types`); the ego's class must be allowed on
+every lane of its route (:mod:`evaluator.scenario.permissions`).
 """
 
 from __future__ import annotations
 
 import re
 import shutil
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,17 +22,25 @@ import yaml
 
 from evaluator.errors import EvaluatorError, ScenarioError
 from evaluator.road.sumo_route import read_network, route_lanes, shortest_route
-from evaluator.scenario.build import run_netconvert
+from evaluator.scenario.build import default_type_map, run_netconvert
+from evaluator.scenario.permissions import EGO_VCLASS, check_lane_permissions
+from evaluator.scenario.road_types import (DroppedType, check_vclasses, dropped_road_types, network_edge_types,
+                                           osm_way_types, type_permissions)
 from evaluator.scenario.check import CheckReport, check_scenario, write_check_report
 from evaluator.scenario.scenario import SCENARIO_FILE, Scenario, Sources, load_scenario
 
-OSM_OPTIONS = ("--keep-edges.by-vclass", "passenger", "--remove-edges.isolated", "--junctions.join",
-               "--tls.guess-signals", "--tls.discard-simple", "--tls.join", "--output.street-names")
-"""netconvert options for OpenStreetMap imports (SUMO's recommended ones, roads for cars only)."""
+OSM_OPTIONS = ("--remove-edges.isolated", "--junctions.join", "--tls.guess-signals", "--tls.discard-simple",
+               "--tls.join", "--output.street-names")
+"""netconvert options for OpenStreetMap imports (SUMO's recommended ones), before the filters
+of :class:`ImportOptions`."""
+OSM_KEEP_VCLASSES = ("passenger",)
+"""Vehicle classes whose roads an OpenStreetMap import keeps by default (roads for cars)."""
 CURVATURE_LIMITED_SPEED = {"type": "curvature_limited", "max_lateral_acceleration": 3.0, "min_speed": 5.0}
 """Default speed profile; ``max_speed`` is the highest lane speed limit on the route, at most 30 m/s."""
 MAX_DEFAULT_SPEED = 30.0
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+NO_EDGES = re.compile(r"No edges loaded|has no edges")
+"""netconvert's and the network reader's words for an import that kept nothing."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +69,38 @@ class RoadInput:
 
 
 @dataclass(frozen=True)
+class ImportOptions:
+    """What netconvert keeps of an OSM or OpenDRIVE input: the edges allowing one of
+    ``keep_vclasses`` (None: OSM keeps passenger roads unless ``keep_types`` is given,
+    OpenDRIVE keeps all), only edges of ``keep_types`` if any; ``types`` a SUMO type file
+    loaded after SUMO's own type map (also for plain XML); ``netconvert_options`` added last."""
+
+    keep_vclasses: tuple[str, ...] | None = None
+    keep_types: tuple[str, ...] = ()
+    types: Path | None = None
+    netconvert_options: tuple[str, ...] = ()
+
+    def filters(self, kind: str) -> tuple[str, ...]:
+        """The kept vehicle classes for ``kind`` (empty: no class filter)."""
+        if self.keep_vclasses is not None:
+            return check_vclasses(self.keep_vclasses, "scenario new: --keep-vclass")
+        return OSM_KEEP_VCLASSES if kind == "osm" and not self.keep_types else ()
+
+    def options(self, kind: str) -> tuple[str, ...]:
+        """The netconvert options of an import of ``kind``."""
+        if kind in ("net", "plain") and (self.keep_vclasses is not None or self.keep_types):
+            raise ScenarioError("scenario new: --keep-vclass and --keep-types apply to --osm and --opendrive imports")
+        if kind == "net" and (self.types or self.netconvert_options):
+            raise ScenarioError("scenario new: --types and --netconvert-options need a road to build (not --net)")
+        options = OSM_OPTIONS if kind == "osm" else ()
+        if self.filters(kind):
+            options += ("--keep-edges.by-vclass", ",".join(self.filters(kind)))
+        if self.keep_types:
+            options += ("--keep-edges.by-type", ",".join(self.keep_types))
+        return options + tuple(self.netconvert_options)
+
+
+@dataclass(frozen=True)
 class EgoInput:
     """The ego route: ``route`` edges, or the shortest route ``from_edge`` -> ``to_edge``;
     start lane, start position [m], constant ``speed`` [m/s] (None: curvature-limited) and
@@ -71,7 +115,8 @@ class EgoInput:
     duration: float | None = None
 
 
-def _copy_inputs(name: str, road: RoadInput, kind: str, folder: Path) -> tuple[Sources | None, Path]:
+def _copy_inputs(name: str, road: RoadInput, kind: str, folder: Path,
+                 imports: ImportOptions) -> tuple[Sources | None, Path]:
     """Copy the road files into ``folder``; the sources to build from and the network path."""
     net_file = folder / f"{name}.net.xml"
     if kind == "net":
@@ -80,15 +125,48 @@ def _copy_inputs(name: str, road: RoadInput, kind: str, folder: Path) -> tuple[S
     roles = {"plain": (("nodes", road.nodes, ".nod.xml"), ("edges", road.edges, ".edg.xml"),
                        ("connections", road.connections, ".con.xml")),
              "osm": (("osm", road.osm, ".osm"),),
-             "opendrive": (("opendrive", road.opendrive, ".xodr"),)}[kind]
+             "opendrive": (("opendrive", road.opendrive, ".xodr"),)}[kind] + (("types", imports.types, ".typ.xml"),)
     files = []
     for role, source, suffix in roles:
         if source is not None:
             target = folder / f"{name}{suffix}"
             shutil.copyfile(source, target)
             files.append((role, target))
-    options = OSM_OPTIONS if kind == "osm" else ()
-    return Sources(kind=kind, files=tuple(files), netconvert_options=options), net_file
+    return Sources(kind=kind, files=tuple(files), netconvert_options=imports.options(kind)), net_file
+
+
+def _build(sources: Sources, folder: Path, net_file: Path, where: str, imports: ImportOptions) -> list[DroppedType]:
+    """Run netconvert; for OSM, the road types it dropped, and a ScenarioError saying why
+    when it kept no edge at all."""
+    if sources.kind != "osm":
+        run_netconvert(sources, folder, net_file, where)
+        return []
+    way_types = osm_way_types(dict(sources.files)["osm"])
+    type_files = [default_type_map("osm"), *(path for role, path in sources.files if role == "types")]
+
+    warnings: list[str] = []
+
+    def dropped(kept: Counter) -> list[DroppedType]:
+        return dropped_road_types(way_types, kept, type_permissions(type_files), imports.filters("osm"),
+                                  imports.keep_types, warnings)
+
+    try:
+        run_netconvert(sources, folder, net_file, where, warnings)
+        kept = network_edge_types(read_network(net_file))
+    except ScenarioError as error:
+        if NO_EDGES.search(str(error)) and dropped(Counter()):
+            raise ScenarioError(f"{where}: 0 edges kept: " + "; ".join(map(str, dropped(Counter())))) from None
+        raise
+    return dropped(kept)
+
+
+def _route_between(net, ego: EgoInput, where: str) -> tuple[str, ...]:
+    """The shortest route for the ego's class, else the shortest one ignoring lane
+    permissions (which the permission check then names)."""
+    try:
+        return shortest_route(net, ego.from_edge, ego.to_edge, where, EGO_VCLASS)
+    except ScenarioError:
+        return shortest_route(net, ego.from_edge, ego.to_edge, where, None)
 
 
 def _speed_profile(net, lanes: tuple[str, ...], speed: float | None) -> dict:
@@ -116,30 +194,34 @@ def _scenario_yaml(name: str, description: str, sources: Sources | None, traffic
 
 
 def new_scenario(name: str, road: RoadInput, ego: EgoInput, *, root: Path, traffic: tuple[Path, ...] = (),
-                 description: str | None = None) -> tuple[Scenario, CheckReport]:
-    """Create ``root/name`` from ``road`` and ``ego``, build its network, write
-    ``scenario.yaml`` and the check report; the folder is removed again if any step fails."""
+                 description: str | None = None,
+                 imports: ImportOptions = ImportOptions()) -> tuple[Scenario, CheckReport, list[DroppedType]]:
+    """Create ``root/name`` from ``road`` and ``ego``, build its network (keeping what
+    ``imports`` says), write ``scenario.yaml`` and the check report; also return the road
+    types an OSM import dropped. The folder is removed again if any step fails (an import
+    that keeps no edge says which types it dropped and how to keep them)."""
     if not _NAME.fullmatch(name):
         raise ScenarioError(f"scenario new: name {name!r} is not allowed; letters, digits, '_' and '-' are")
     kind = road.kind()
     pair = ego.from_edge is not None or ego.to_edge is not None
     if bool(ego.route) == pair or (pair and not (ego.from_edge and ego.to_edge)):
         raise ScenarioError("scenario new: give the route as --route EDGE... or as --from EDGE --to EDGE")
-    for path in traffic:
+    for path in (*traffic, *([imports.types] if imports.types else [])):
         if not Path(path).is_file():
-            raise ScenarioError(f"scenario new: traffic file {path} not found")
+            raise ScenarioError(f"scenario new: {'types' if path == imports.types else 'traffic'} file {path} not found")
+    imports.options(kind)
     folder = Path(root) / name
     if folder.exists():
         raise ScenarioError(f"scenario new: {folder} already exists; choose another name or remove it")
     folder.mkdir(parents=True)
     try:
-        sources, net_file = _copy_inputs(name, road, kind, folder)
+        sources, net_file = _copy_inputs(name, road, kind, folder, imports)
         where = f"scenario new {name}"
-        if sources is not None:
-            run_netconvert(sources, folder, net_file, where)
+        dropped = _build(sources, folder, net_file, where, imports) if sources is not None else []
         net = read_network(net_file)
-        route = ego.route or shortest_route(net, ego.from_edge, ego.to_edge, f"{where}: --from/--to")
+        route = ego.route or _route_between(net, ego, f"{where}: --from/--to")
         lanes = route_lanes(net, route, ego.start_lane, f"{where}: ego")
+        check_lane_permissions(net, lanes, f"{where}: ego.route")
         copied = []
         for path in traffic:
             shutil.copyfile(path, folder / Path(path).name)
@@ -158,4 +240,4 @@ def new_scenario(name: str, road: RoadInput, ego: EgoInput, *, root: Path, traff
     except OSError as error:
         shutil.rmtree(folder, ignore_errors=True)
         raise ScenarioError(f"scenario new {name}: {error}") from None
-    return scenario, report
+    return scenario, report, dropped

@@ -52,6 +52,7 @@ from evaluator.resources import catalogue_root
 from evaluator.road.friction import friction_law
 from evaluator.road.reference_path import LateralOffset, PolylinePath
 from evaluator.road.sumo_route import RouteGeometry, read_network, route_geometry, route_reference_path
+from evaluator.scenario.permissions import check_lane_permissions
 from evaluator.speed import SpeedProfile, parse_speed_profile
 from evaluator.validation import MAX_FRICTION
 from evaluator.yamlfile import load_yaml, yaml_problem
@@ -60,7 +61,7 @@ SCENARIO_FILE = "scenario.yaml"
 SOURCE_KINDS = {
     "plain": ({"nodes", "edges"}, {"connections", "traffic_lights", "types"}),
     "osm": ({"osm"}, {"types"}),
-    "opendrive": ({"opendrive"}, set()),
+    "opendrive": ({"opendrive"}, {"types"}),
 }
 """Source kind -> (required files, optional files) under ``sources``."""
 RESERVED_SUMO_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "--seed", "--step-length", "-c",
@@ -235,9 +236,13 @@ class Scenario:
         return self._cached("network", read)
 
     def route_geometry(self) -> RouteGeometry:
-        """The ego route's lanes and shapes."""
-        return self._cached("geometry", lambda: route_geometry(self.network(), self.route, self.start_lane,
-                                                                 f"{self.file}: ego"))
+        """The ego route's lanes and shapes; ScenarioError if the ego's class may not use one
+        of the lanes (:func:`check_lane_permissions`)."""
+        def build() -> RouteGeometry:
+            geometry = route_geometry(self.network(), self.route, self.start_lane, f"{self.file}: ego")
+            check_lane_permissions(self.network(), [lane.lane_id for lane in geometry.lanes], f"{self.file}: ego.route")
+            return geometry
+        return self._cached("geometry", build)
 
     def lane_path(self) -> PolylinePath:
         """The reference path along the centre of the ego route's lanes (no lateral offset)."""
