@@ -1,7 +1,9 @@
 """OSM imports that say what they dropped, lane permissions checked before any run, and the
 shipped OSM-style scenarios (issue 14 items 1, 2, 7; item 3's geometry on their corners)."""
 
+import dataclasses
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,10 +15,12 @@ from evaluator.kpi import compute_kpis
 from evaluator.scenario import load_scenario
 from evaluator.scenario.check import check_scenario
 from evaluator.scenario.scenario import catalogue_root
+from evaluator.speed import SpeedProfile
 from evaluator.vehicle.params import vehicle_preset
 
 RACEWAY = catalogue_root() / "osm_raceway"
 MOTORWAY = catalogue_root() / "osm_motorway"
+DATA = Path(__file__).parent / "data"
 
 
 def error_line(capsys, argv):
@@ -77,15 +81,15 @@ def test_shipped_raceway_corners_and_motorway_curvature():
     assert 0.9 * 15.0 < tightest < 1.05 * 15.0
     motorway = load_scenario("osm_motorway").reference_path()
     assert 0.9 / 800.0 < np.max(np.abs(motorway.curvature)) < 1.1 / 800.0
-    assert load_scenario("osm_motorway").traffic().vehicles == 1
 
 
 def test_cut_in_on_ice_brakes_at_the_friction_limit_and_blind_ego_collides():
     # The truck cuts in 40 m ahead closing at 10 m/s: a constant 1.25 m/s^2 would do, but the
     # IDM asks for 9.8 m/s^2 on a dry road (measured); on mu 0.3 it gets mu g = 2.943 m/s^2.
-    scenario = load_scenario("osm_motorway")
+    scenario = dataclasses.replace(load_scenario("osm_motorway"), route_files=(DATA / "osm_motorway_cut_in.rou.xml",))
     sedan = vehicle_preset("rajamani_sedan")
     runs = {aware: run_cosim(RunConfig(scenario=scenario, controller="smc", vehicle=sedan, mu=0.3, traffic_aware=aware,
+                                       speed=SpeedProfile(type="constant", speed=25.0),
                                        controller_model=ControllerModel(sedan, 1.0), duration=15.0))
             for aware in (True, False)}
     kpis = compute_kpis(runs[True].timeseries)

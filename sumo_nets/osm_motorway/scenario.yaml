@@ -1,6 +1,6 @@
-description: A sparse OSM-style two-lane motorway (own work, CC0 1.0; nodes about 50 m apart, bends of
-  R 1000 m and 800 m, an entry ramp, a footpath the import drops), driven at 25 m/s in the right lane;
-  a truck at 15 m/s cuts in 40 m ahead of the ego at 4 s (run it traffic-aware).
+description: 'A sparse OSM-style two-lane motorway (own work, CC0 1.0): nodes about 50 m apart, bends
+  of R 1000 m and 800 m, an entry ramp and a footpath the import drops; driven at 15 m/s in the right
+  lane for 60 s. No traffic (tests/data/osm_motorway_cut_in.rou.xml adds a cut-in).'
 network: osm_motorway.net.xml
 sources:
   osm: osm_motorway.osm
@@ -13,8 +13,7 @@ sources:
   - --output.street-names
   - --keep-edges.by-vclass
   - passenger
-traffic:
-- cut_in.rou.xml
+traffic: []
 ego:
   route:
   - 101#0
@@ -24,7 +23,7 @@ ego:
   start_position: 20.0
 end:
   route_end: true
-  duration: 25.0
+  duration: 60.0
 speed_profile:
   type: constant
-  speed: 25.0
+  speed: 15.0
