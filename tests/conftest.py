@@ -1,6 +1,6 @@
 """Shared test set-up: the shipped scenario catalogue, and no user scenario folders.
 
-The tests name the six shipped scenarios explicitly, and a user's ``LATEVAL_SCENARIOS`` is
+The tests name the shipped scenarios explicitly, and a user's ``LATEVAL_SCENARIOS`` is
 removed for every test, so scenarios a user adds (there or in ``./sumo_nets``) neither shadow
 the catalogue's nor get tested.
 """
@@ -9,7 +9,8 @@ import pytest
 
 from evaluator.scenario.scenario import SCENARIOS_ENV
 
-CATALOGUE = ("double_lane_change", "highway_curves", "icy_patch", "paper_circuit", "straight", "urban_junction")
+CATALOGUE = ("double_lane_change", "highway_curves", "icy_patch", "osm_motorway", "osm_raceway", "paper_circuit",
+             "straight", "urban_junction")
 """The shipped scenarios."""
 
 

@@ -23,7 +23,7 @@ DATA = Path(__file__).parent / "data"
 G = 9.81
 
 
-def test_the_catalogue_holds_the_six_scenarios():
+def test_the_catalogue_holds_the_shipped_scenarios():
     # a subset: scenarios a user adds to a checkout's sumo_nets/ do not break this test
     assert set(CATALOGUE) <= set(scenario_names(catalogue_root()))
 
