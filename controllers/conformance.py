@@ -10,9 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from controllers.base import ControllerModel, Measurement, PathReference
+from controllers.base import ControllerModel, Measurement, PathReference, command_problem
 from controllers.registry import create_controller, gains_class
 from evaluator.errors import ConfigError
+from evaluator.road.analytic import CirclePath, StraightPath
+from evaluator.road.preview import preview, resolve_distances
 from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset
 
 _PROBES = (
@@ -21,7 +23,9 @@ _PROBES = (
     (Measurement(0.02, 5.0, -0.1, -0.01, -0.5, 0.4, -0.05), PathReference(0.3, -0.02)),
     (Measurement(0.03, 0.5, 0.0, 0.0, 0.1, 0.0, 0.0), PathReference(0.31, 0.0)),
 )
-"""Measurements covering straight, both turn directions and a near-standstill speed."""
+"""Measurements covering straight, both turn directions and a near-standstill speed. A
+controller that declares ``preview_distances`` gets the preview of a road of the probe's
+constant curvature at the probe's constant speed."""
 
 
 def check_controller(name: str) -> None:
@@ -46,10 +50,18 @@ def check_controller(name: str) -> None:
 
 def _steers(name: str, controller) -> list[float]:
     steers = []
+    declared = getattr(controller, "preview_distances", None)
     for measurement, reference in _PROBES:
+        if declared is not None:
+            path = CirclePath(reference.curvature) if reference.curvature else StraightPath()
+            distances = resolve_distances(name, declared, measurement.vx)
+            reference = reference._replace(preview=preview(
+                path, reference.s, measurement.lateral_error, measurement.heading_error, distances,
+                lambda s: measurement.vx))
         command = controller.step(measurement, reference, 0.01)
-        if not (isinstance(command.steer, float) and math.isfinite(command.steer)):
-            raise ConfigError(f"controller {name!r}: steer must be a finite float, got {command.steer!r}")
+        problem = command_problem(name, command, measurement.t)
+        if problem is not None:
+            raise ConfigError(problem[1])
         if tuple(command.diagnostics) != controller.diagnostic_names:
             raise ConfigError(f"controller {name!r}: diagnostics keys {tuple(command.diagnostics)} differ "
                               f"from diagnostic_names {controller.diagnostic_names}")

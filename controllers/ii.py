@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
+from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
 from controllers.law import LawController
 from controllers.feedforward import cancellation_law, input_gain_law
 
@@ -20,9 +20,9 @@ class IIGains:
     """lam [1/s] of the manifold z = e_dot + lam e (24); K1 [1/s], K2 [1/s^2] of the
     off-the-manifold dynamics (25). Defaults: the paper's (8, 2, 0.5)."""
 
-    lam: float = 8.0
-    K1: float = 2.0
-    K2: float = 0.5
+    lam: float = gain(8.0, "1/s", "slope of the manifold z = e_dot + lam e (24)")
+    K1: float = gain(2.0, "1/s", "proportional gain of the off-the-manifold dynamics (25)")
+    K2: float = gain(0.5, "1/s^2", "integral gain of the off-the-manifold dynamics (25)")
 
     def __post_init__(self) -> None:
         validate_gains("ii", lam=self.lam, K1=self.K1, K2=self.K2)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
+from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
 from controllers.law import LawController
 from controllers.feedforward import steady_steer_law
 from evaluator.errors import ConfigError
@@ -23,11 +23,11 @@ class PBCGains:
     and emax [m] of the gain schedule ke (56)-(57). Defaults: the paper's
     (8, 0.015, 0.015, 12, 0.25)."""
 
-    lam: float = 8.0
-    kP: float = 0.015
-    kI: float = 0.015
-    k0: float = 12.0
-    emax: float = 0.25
+    lam: float = gain(8.0, "1/s", "slope of z = e_dot + lam e")
+    kP: float = gain(0.015, "rad s/m", "proportional gain of the PI on z (55)")
+    kI: float = gain(0.015, "rad/m", "integral gain of the PI on z (55)")
+    k0: float = gain(12.0, "1/m", "growth of the gain schedule ke = cosh(k0 e_sat) (56)")
+    emax: float = gain(0.25, "m", "lateral error where the gain schedule saturates (57)")
 
     def __post_init__(self) -> None:
         validate_gains("pbc_pi", lam=self.lam, kP=self.kP, kI=self.kI, k0=self.k0, emax=self.emax)

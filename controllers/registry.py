@@ -38,13 +38,23 @@ def controller_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def gains_class(name: str) -> type:
-    """The gains dataclass of controller ``name``."""
+def _entry(name: str) -> tuple[Callable[..., Controller], type]:
     _load_builtins()
     try:
-        return _REGISTRY[name][1]
+        return _REGISTRY[name]
     except KeyError:
         raise ConfigError(f"unknown controller {name!r}; allowed: {', '.join(sorted(_REGISTRY))}") from None
+
+
+def gains_class(name: str) -> type:
+    """The gains dataclass of controller ``name``."""
+    return _entry(name)[1]
+
+
+def controller_class(name: str) -> Callable[..., Controller]:
+    """The class (or factory) of controller ``name``, where its metadata lives
+    (``uses_model``, ``preview_distances``)."""
+    return _entry(name)[0]
 
 
 def make_gains(name: str, overrides: dict[str, Any] | None = None) -> Any:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
+from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
 from controllers.law import LawController
 from controllers.feedforward import cancellation_law, input_gain_law
 
@@ -21,9 +21,9 @@ class SMCGains:
     """lam [1/s] of the sliding surface (10); alpha1 [rad s^-1/2 m^-1/2], alpha2 [rad/m] of the
     super-twisting law (15). Defaults: the paper's (lambda = 8, alpha1 = alpha2 = 0.008)."""
 
-    lam: float = 8.0
-    alpha1: float = 0.008
-    alpha2: float = 0.008
+    lam: float = gain(8.0, "1/s", "slope of the sliding surface s = e_dot + lam e (10)")
+    alpha1: float = gain(0.008, "rad s^-1/2 m^-1/2", "super-twisting proportional term on sqrt|s| (15)")
+    alpha2: float = gain(0.008, "rad/m", "super-twisting integral term on sign(s) (15)")
 
     def __post_init__(self) -> None:
         validate_gains("smc", lam=self.lam, alpha1=self.alpha1, alpha2=self.alpha2)

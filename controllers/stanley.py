@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, validate_gains
+from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
 from controllers.law import LawController
 from controllers.feedforward import Q_LF, Q_LR
 
@@ -27,9 +27,9 @@ class StanleyGains:
     [s] damping on the yaw-rate error against ``vx * curvature``. Chosen, not taken from a
     source: k = 1, k_soft = 1, k_yaw = 0.1."""
 
-    k: float = 1.0
-    k_soft: float = 1.0
-    k_yaw: float = 0.1
+    k: float = gain(1.0, "1/s", "gain on the front-axle cross-track error")
+    k_soft: float = gain(1.0, "m/s", "speed added in the denominator (softening at low speed)")
+    k_yaw: float = gain(0.1, "s", "damping on the yaw-rate error r - vx rho")
 
     def __post_init__(self) -> None:
         validate_gains("stanley", k=self.k, k_soft=self.k_soft, k_yaw=self.k_yaw)
@@ -58,6 +58,7 @@ class Stanley(LawController):
     """
 
     diagnostic_names = ("front_axle_error",)
+    uses_model = False  # only the axle distances, which no model error perturbs
 
     law_code = LAW_CODE
 

@@ -17,11 +17,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.base import Controller, ControllerModel, Measurement, PathReference
+from controllers.base import BadCommand, Controller, ControllerModel, Measurement, PathReference, command_problem
 from controllers.compiled import compiled_law
 from controllers.feedforward import steady_state_sideslip, steady_state_steer
 from evaluator import segment as seg
 from evaluator.road.path import ReferencePath
+from evaluator.road.preview import preview, resolve_distances
 from evaluator.road.reference_path import PolylinePath
 from evaluator.sensing.sensors import Sensors
 from evaluator.speed import IDMParams, SpeedFollower
@@ -91,17 +92,24 @@ class EgoVehicle:
     ``default``); ``log_rows`` the number of control steps to preallocate (None: grow);
     ``traffic_aware``: the IDM behind the SUMO leader also caps the acceleration;
     ``compiled`` False runs a built-in controller from Python too (the two paths give the
-    same numbers)."""
+    same numbers); ``controller_name`` names the controller in the message of a bad command.
+    A controller that declares ``preview_distances`` gets ``reference.preview``
+    (:mod:`evaluator.road.preview`); a command that is not a real number ends the run
+    (:class:`controllers.base.BadCommand`)."""
 
     def __init__(self, *, vehicle: VehicleParams, plant_model: str, actuator: ActuatorParams,
                  controller: Controller, sensors: Sensors, path: ReferencePath, friction,
                  speed: SpeedFollower, plant_dt: float, control_dt: float,
                  initial: InitialCondition = InitialCondition(), log_rows: int | None = None,
-                 traffic_aware: bool = False, compiled: bool = True) -> None:
+                 traffic_aware: bool = False, compiled: bool = True, controller_name: str | None = None) -> None:
         self.vehicle = vehicle
         self.model = plant_model_code(plant_model)
         self.actuator = actuator
         self.controller = controller
+        self.controller_name = controller_name or type(controller).__name__
+        self._preview_distances = getattr(controller, "preview_distances", None)
+        if self._preview_distances is not None and not callable(self._preview_distances):
+            self._preview_distances = resolve_distances(self.controller_name, self._preview_distances, 0.0)
         self.sensors = sensors
         self.path = path
         self.friction = friction
@@ -230,9 +238,17 @@ class EgoVehicle:
                 measurement = Measurement(t, float(state[seg.E_MEAS_VX]), float(row[seg.C_MEAS_YAW_RATE]),
                                           float(row[seg.C_MEAS_BETA]), float(row[seg.C_MEAS_E]),
                                           float(row[seg.C_MEAS_E_DOT]), float(row[seg.C_MEAS_PSI_E]))
+                reference = PathReference(point.s, point.curvature)
+                if self._preview_distances is not None:
+                    reference = PathReference(point.s, point.curvature,
+                                              self._preview(t, point.s, measurement))
                 started = time.perf_counter()
-                result = controller.step(measurement, PathReference(point.s, point.curvature), self.control_dt)
+                result = controller.step(measurement, reference, self.control_dt)
                 row[seg.C_CONTROLLER_TIME] = time.perf_counter() - started
+                problem = command_problem(self.controller_name, result, t)
+                if problem is not None:
+                    self.rows = max(self.rows, j)  # the steps before this one are complete
+                    raise BadCommand(*problem)
                 for i, name in enumerate(names):
                     row[seg.C_DIAGNOSTICS + i] = result.diagnostics[name]
                 steer = float(result.steer)
@@ -250,6 +266,14 @@ class EgoVehicle:
                                     sync.gap_leader, sync.leader_speed, self._idm):
                 return TickResult(seg.DIVERGED, k)
         return TickResult(seg.CONTINUE, k0 + n)
+
+    def _preview(self, t: float, s: float, measurement: Measurement):
+        """The preview at foot point ``s`` [m] from the sensed lateral and heading errors."""
+        distances = self._preview_distances
+        if callable(distances):
+            distances = resolve_distances(self.controller_name, distances, measurement.vx)
+        return preview(self.path, s, measurement.lateral_error, measurement.heading_error, distances,
+                       lambda s_ahead: self.speed.target(t, s_ahead))
 
     def row(self, j: int) -> dict[str, float]:
         """Logged control step ``j`` as a mapping from column name to value."""

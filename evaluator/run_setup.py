@@ -77,4 +77,5 @@ class ControlSetup:
             sensors=make_sensors(self.sensing, self.noise, np.random.default_rng(self.seed), self.control_dt, model),
             path=path, friction=friction, speed=speed, plant_dt=self.plant_dt, control_dt=self.control_dt,
             initial=initial, log_rows=log_rows, traffic_aware=traffic_aware, compiled=self.compiled,
+            controller_name=self.controller,
         )

@@ -28,11 +28,16 @@ def test_broken_plugin_is_a_config_error():
         load_plugins(["no_such_lab_module"])
 
 
-def test_controllers_command_lists_default_gains(capsys):
+def test_controllers_command_lists_gains_with_units_and_meaning(capsys):
     assert main(["controllers", "--check"]) == 0
     out = capsys.readouterr().out
-    assert "ii: lam=8.0, K1=2.0, K2=0.5  [conformant]" in out
-    assert "pbc_pi: lam=8.0, kP=0.015, kI=0.015, k0=12.0, emax=0.25  [conformant]" in out
+    assert ("ii (uses its model of the car)  [conformant]\n"
+            "  lam = 8.0 [1/s]  slope of the manifold z = e_dot + lam e (24)\n"
+            "  K1 = 2.0 [1/s]  proportional gain of the off-the-manifold dynamics (25)\n"
+            "  K2 = 0.5 [1/s^2]  integral gain of the off-the-manifold dynamics (25)\n") in out
+    assert "stanley (model-free)  [conformant]\n" in out
+    # A plug-in without units or meanings: the default alone.
+    assert "test_proportional (uses its model of the car)  [conformant]\n  k_e = 0.05\n  k_psi = 0.5\n" in out
 
 
 def test_a_plugin_controller_drives_a_co_simulated_run(tmp_path, capsys):

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from controllers.base import BadCommand
 from evaluator import defaults
 from evaluator import segment as seg
 from evaluator.cosim.frames import cg_to_front_bumper
@@ -170,6 +171,8 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
             if time.perf_counter() - started > config.limits.wall_time:
                 status, message = "timeout", f"wall-clock limit {config.limits.wall_time} s reached at t = {t:.2f} s"
                 break
+    except BadCommand as error:  # the controller's output, not the user's input: the run's status
+        status, message = error.status, str(error)
     except EvaluatorError as error:
         if raise_user_errors:
             raise
