@@ -2,8 +2,10 @@
 
 ``evaluate CAMPAIGN.yaml [--out DIR] [--jobs N]`` runs a campaign; the other sub-commands
 come from the modules in ``COMMAND_MODULES``, each with a ``register(subparsers)`` function
-that adds its parsers with ``set_defaults(handler=...)``. A handler returns the exit code.
-User errors (:class:`evaluator.errors.EvaluatorError`) print one line and exit with code 2.
+that adds its parsers with ``set_defaults(handler=...)``. A handler returns the exit code
+(the table is in :mod:`evaluator.exit_codes`). User errors
+(:class:`evaluator.errors.EvaluatorError`) print one line and exit with code 2; a file that
+cannot be written (:class:`evaluator.files.WriteError`) one line and code 4.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import importlib
 import sys
 
 from evaluator.errors import EvaluatorError
+from evaluator.exit_codes import ExitCode
+from evaluator.files import WriteError
 
 COMMAND_MODULES = (
     "evaluator.demo",
@@ -43,15 +47,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "handler", None) is None:
         parser.print_help()
-        return 2
+        return ExitCode.BAD_INPUT
     try:
         return int(args.handler(args) or 0)
     except EvaluatorError as error:
         print(f"error: {error}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
+    except WriteError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return ExitCode.WRITE_ERROR
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return ExitCode.SIGINT
 
 
 if __name__ == "__main__":

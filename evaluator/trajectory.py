@@ -6,13 +6,13 @@ then ``ctrl_<name>`` for each controller diagnostic, then the columns the co-sim
 
 from __future__ import annotations
 
-import gzip
-import os
+import hashlib
 from pathlib import Path
 
 import pandas as pd
 
 from evaluator.errors import ConfigError
+from evaluator.files import make_folder, write_atomic
 
 BASE_COLUMNS = (
     "t", "x", "y", "yaw", "vx", "vy", "ax", "yaw_rate", "beta", "ay",
@@ -45,30 +45,65 @@ class TrajectoryRecorder:
         return pd.DataFrame.from_records(self._rows, columns=list(self.columns))
 
 
-TIMESERIES_SCHEMA_VERSION = 1
-"""Version of the time-series file layout; bumped when columns change meaning."""
+TIMESERIES_SCHEMA_VERSION = 2
+"""Version of the time-series file layout; bumped when columns change meaning (2: Parquet)."""
+TIMESERIES_SUFFIX = ".parquet"
+"""File name suffix of a saved time series."""
+SCHEMA_KEY = b"lateval.timeseries_schema"
+"""Key of the schema version in the Parquet file's key-value metadata."""
+COMPRESSION = "zstd"
+"""Parquet compression: zstd wrote a 74 s, 35-column series in about 10 ms (snappy 25 ms,
+none 7 ms but 50 % larger); benchmarks/timeseries_write.py measures it."""
 
 
-def write_timeseries(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` as gzip-compressed CSV at ``path`` atomically (a temporary file of this
-    process, then rename), preceded by one comment line with the schema version. Compression
-    level 1: half the write time of level 9 for files about 8 % larger."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f"{path.name}.{os.getpid()}.partial")
-    with gzip.open(partial, "wt", encoding="utf-8", newline="", compresslevel=1) as stream:
-        stream.write(f"# lateval timeseries schema {TIMESERIES_SCHEMA_VERSION}\n")
-        frame.to_csv(stream, index=False, float_format="%.17g")
-    os.replace(partial, path)
+def timeseries_bytes(frame: pd.DataFrame) -> bytes:
+    """``frame`` as the bytes of a Parquet file (no index) with the schema version in its
+    metadata; ``pandas.read_parquet`` reads it back exactly."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           SCHEMA_KEY: str(TIMESERIES_SCHEMA_VERSION).encode()})
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, compression=COMPRESSION)
+    return sink.getvalue().to_pybytes()
+
+
+def write_timeseries(frame: pd.DataFrame, path: Path) -> str:
+    """Write ``frame`` as Parquet at ``path`` atomically; return the SHA-256 of the file
+    (hex), which the run record keeps. Raises :class:`evaluator.files.WriteError`."""
+    data = timeseries_bytes(frame)
+    make_folder(path.parent)
+    write_atomic(path, data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def file_digest(path: Path) -> str | None:
+    """SHA-256 (hex) of the file at ``path``, None when it cannot be read."""
+    try:
+        with open(path, "rb") as stream:
+            return hashlib.file_digest(stream, "sha256").hexdigest()
+    except OSError:
+        return None
 
 
 def read_timeseries(path: Path) -> pd.DataFrame:
-    """Read a file written by :func:`write_timeseries`; the values round-trip exactly
-    (17 significant digits, parsed by pandas' default high-precision reader)."""
-    with gzip.open(path, "rt", encoding="utf-8") as stream:
-        header = stream.readline()
-        if not header.startswith("# lateval timeseries schema "):
-            raise ConfigError(f"{path}: not a lateval time series (missing schema line)")
-        version = int(header.rsplit(" ", 1)[1])
-        if version != TIMESERIES_SCHEMA_VERSION:
-            raise ConfigError(f"{path}: time-series schema {version}, this version reads {TIMESERIES_SCHEMA_VERSION}")
-        return pd.read_csv(stream)
+    """Read a file written by :func:`write_timeseries` (the values round-trip exactly).
+
+    Raises
+    ------
+    ConfigError
+        When the file is not a lateval time series or has another schema version.
+    OSError, ValueError
+        When it cannot be read or is not Parquet (pyarrow's ``ArrowInvalid`` is a ValueError).
+    """
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    version = (table.schema.metadata or {}).get(SCHEMA_KEY)
+    if version is None:
+        raise ConfigError(f"{path}: not a lateval time series (no {SCHEMA_KEY.decode()} in its metadata)")
+    if int(version) != TIMESERIES_SCHEMA_VERSION:
+        raise ConfigError(f"{path}: time-series schema {int(version)}, this version reads {TIMESERIES_SCHEMA_VERSION}")
+    return table.to_pandas()

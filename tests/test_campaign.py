@@ -6,7 +6,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -14,8 +14,6 @@ import pytest
 import yaml
 from jsonschema import Draft202012Validator
 
-from controllers.base import SteeringCommand
-from controllers.registry import controller_names, register
 from evaluator.campaign import execute
 from evaluator.campaign.execute import execute_run, timeseries_path
 from evaluator.campaign.expand import EXPANSION_ORDER, campaign_hash, expand
@@ -262,7 +260,7 @@ def test_non_empty_folder_without_manifest_is_refused(tmp_path, capsys):
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
     assert evaluate(write(tmp_path, GOOD), "--out", out) == 2
-    assert f"{out}: is not empty and holds no {MANIFEST_FILE}" in capsys.readouterr().err
+    assert f"{out}: is not empty and holds neither a readable {MANIFEST_FILE} nor run records" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
 
 
@@ -328,44 +326,19 @@ def test_dask_local_cluster_gives_the_same_kpis_as_the_local_pool(pool_2, tmp_pa
     assert json.loads((out / MANIFEST_FILE).read_text())["sessions"][0]["mode"] == "dask"
 
 
-@dataclass(frozen=True)
-class RaisingGains:
-    fail_after: float = 1.0
-
-
-class RaisingController:
-    """Steers straight, then raises: a controller with a bug."""
-
-    diagnostic_names = ()
-
-    def __init__(self, model, gains):
-        self.gains = gains
-
-    def reset(self):
-        pass
-
-    def step(self, measurement, reference, dt):
-        if measurement.t >= self.gains.fail_after:
-            raise RuntimeError("boom after one second")
-        return SteeringCommand(0.0, {})
-
-
-@pytest.fixture
-def raising_controller():
-    if RAISING not in controller_names():
-        register(RAISING, RaisingController, RaisingGains)
-    return RAISING
-
-
-def test_a_run_that_raises_is_an_error_row_the_others_finish_exit_code_1(raising_controller, tmp_path, capsys):
-    file = write(tmp_path, GOOD.replace("[smc]", f"[smc, {raising_controller}, ii]").replace("1.0", "2.0"))
+def test_a_run_that_raises_is_an_error_row_the_others_finish_exit_code_1(tmp_path, capsys):
+    file = write(tmp_path, "plugins: [faulty_plugin]\n" + GOOD.replace("[smc]", f"[smc, {RAISING}, ii]").replace("1.0", "2.0"))
     out = tmp_path / "out"
-    assert evaluate(file, "--out", out, "--jobs", "1", "--no-report") == 1
+    assert evaluate(file, "--out", out, "--jobs", "1", "--no-report", "--debug") == 1
     kpis = pd.read_csv(out / "kpis.csv").set_index("controller")
     assert list(kpis.index) == ["smc", RAISING, "ii"]
     assert kpis.loc[RAISING, "status"] == "error" and "RuntimeError: boom after one second" in kpis.loc[RAISING, "message"]
     assert list(kpis.loc[["smc", "ii"], "status"]) == ["ok", "ok"]
-    assert f"error in run {kpis.loc[RAISING, 'run_id']}: RuntimeError: boom" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"error in run {kpis.loc[RAISING, 'run_id']}: RuntimeError: boom" in err
+    record = json.loads((out / RUNS_DIR / f"{kpis.loc[RAISING, 'run_id']}.json").read_text())
+    assert record["traceback"].startswith("Traceback (most recent call last)") and "in fail" in record["traceback"]
+    assert record["traceback"].rstrip() in err  # --debug prints it
 
 
 def test_execute_run_never_raises(tmp_path, monkeypatch):
@@ -375,7 +348,9 @@ def test_execute_run_never_raises(tmp_path, monkeypatch):
         raise ValueError("a bug in the loop")
 
     monkeypatch.setattr(execute, "run_cosim", broken)
-    row = execute_run(spec, tmp_path / "out")
+    executed = execute_run(spec, tmp_path / "out")
+    row = executed.row
+    assert executed.series_digest is None and "ValueError: a bug in the loop" in executed.traceback
     assert row["status"] == "error" and row["message"] == "ValueError: a bug in the loop"
     assert tuple(row) == KPIS_CSV_COLUMNS and row["run_id"] == spec.run_id and row["wall_time"] >= 0
     assert pd.isna(row["max_abs_lateral_error"])

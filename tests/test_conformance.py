@@ -45,4 +45,4 @@ def test_a_plugin_controller_drives_a_co_simulated_run(tmp_path, capsys):
     assert main(["run", "straight", "--controller", "test_proportional", "--plugin", "proportional_plugin",
                  "--offset", "0.3", "--duration", "10", "--out", str(out)]) == 0
     line = capsys.readouterr().out
-    assert "straight test_proportional seed 0: ok" in line and (out / "timeseries.csv.gz").is_file()
+    assert "straight test_proportional seed 0: ok" in line and (out / "timeseries.parquet").is_file()

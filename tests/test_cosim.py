@@ -230,7 +230,7 @@ def test_cli_run_writes_the_time_series_and_a_kpi_line(tmp_path, capsys):
                  "--out", str(out), "--fcd"]) == 0
     line = capsys.readouterr().out
     assert "straight smc seed 0: ok" in line and "max |e| 0.200 m" in line
-    assert (out / "timeseries.csv.gz").is_file() and (out / "fcd.xml").is_file()
+    assert (out / "timeseries.parquet").is_file() and (out / "fcd.xml").is_file()
     assert main(["replay", str(out)]) == 0
     assert "--device.fcd-replay.files" in capsys.readouterr().out
 

@@ -66,7 +66,7 @@ def saved_run(shape):
     once per shape (most runs of the claim tests are alike)."""
     frame = series(**dict(shape))
     with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "run.csv.gz"
+        path = Path(folder) / "run.parquet"
         write_timeseries(frame[[name for name in SAVED_COLUMNS if name in frame]], path)
         return compute_kpis(frame), path.read_bytes()
 
@@ -82,7 +82,7 @@ def write_campaign(out, runs, model_errors, friction=None, name="synthetic"):
         if shape is not None:
             computed, content = saved_run(tuple(sorted(shape.items())))
             kpis = dict(computed)
-            (out / "timeseries" / f"{run_id}.csv.gz").write_bytes(content)
+            (out / "timeseries" / f"{run_id}.parquet").write_bytes(content)
         kpis.update(wall_time=1.0, real_time_factor=DURATION, **overrides)
         rows.append({"run_id": run_id, **AXIS_DEFAULTS, **axes, "seed": seed, "status": status,
                      "message": "" if status == "ok" else f"{status} at t=3.0", "sim_time": DURATION, **kpis})

@@ -29,6 +29,7 @@ from evaluator.campaign.values import (NOMINAL, SCENARIO_OWN, ControllerVariant,
                                        PlantVariant, ScenarioRef, SensingVariant, SpeedChoice, axis_label,
                                        scenario_digest, typed)
 from evaluator.errors import ConfigError
+from evaluator.campaign.preflight import checked_scenario
 from evaluator.scenario import Scenario, load_scenario, scenario_names
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.sensing.sensors import SensorNoise
@@ -157,7 +158,7 @@ def _scenario(context: Context, value: str, key: str) -> ScenarioRef:
         raise context.fail(key, f"unknown scenario {value!r}",
                            f"{', '.join(catalogue) or 'no catalogue scenario'}, or a scenario folder "
                            f"(relative to the campaign file)")
-    scenario = context.wrapped(key, lambda: load_scenario(source))
+    scenario = context.wrapped(key, lambda: checked_scenario(source))
     return ScenarioRef(scenario.name, str(scenario.file), scenario_digest(scenario))
 
 

@@ -1,4 +1,4 @@
-"""``evaluate campaign`` (also ``evaluate CAMPAIGN.yaml``), ``schema``, ``validate``, ``report``."""
+"""``evaluate campaign`` (also ``evaluate CAMPAIGN.yaml``), ``schema``, ``validate``, ``report``, ``export``."""
 
 from __future__ import annotations
 
@@ -8,9 +8,11 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from evaluator.exit_codes import ExitCode, interrupted
 from evaluator.resources import campaign_file
 
 if TYPE_CHECKING:
+    from evaluator.campaign.runner import Outcome
     from evaluator.campaign.values import Campaign
 
 RESULTS_ROOT = Path("results")
@@ -41,6 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler")
     run.add_argument("--retry-errors", action="store_true", help="run again the recorded runs with status error")
     run.add_argument("--no-report", action="store_true", help="skip the report (tables, figures, report.md)")
+    run.add_argument("--fail-fast", action="store_true", help="stop after the first run with status error")
+    run.add_argument("--debug", action="store_true", help="print the full traceback of every run with status error")
     run.set_defaults(handler=campaign_command)
     schema = subparsers.add_parser("schema", help="write the JSON schema of campaign files (for editors)")
     schema.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: standard output)")
@@ -51,6 +55,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     report = subparsers.add_parser("report", help="rebuild the tables, figures and report.md of an output directory")
     report.add_argument("out_dir", type=Path)
     report.set_defaults(handler=report_command)
+    export = subparsers.add_parser("export", help="write the time series of an output directory in another format",
+                                   description="Write every time series of an output directory as CSV "
+                                               "(DIR/csv/<run_id>.csv unless --out), full precision.")
+    export.add_argument("out_dir", type=Path, metavar="DIR")
+    export.add_argument("--csv", action="store_true", required=True, help="as CSV (the one format offered)")
+    export.add_argument("--out", type=Path, metavar="FOLDER", help="where to write (default DIR/csv)")
+    export.set_defaults(handler=export_command)
 
 
 def default_out_dir(campaign: Campaign) -> Path:
@@ -67,21 +78,35 @@ def campaign_command(args: argparse.Namespace) -> int:
     specs = expand(campaign)
     out_dir = args.out or default_out_dir(campaign)
     outcome = run_campaign(campaign, specs, out_dir, jobs=args.jobs, scheduler=args.scheduler,
-                           retry_errors=args.retry_errors)
-    counts = ", ".join(f"{status} {count}" for status, count in outcome.status_counts.items())
-    print(f"{campaign.name}: {outcome.total} runs, {outcome.executed} run now, {outcome.resumed} already done"
-          f"{'; ' + counts if counts else ''} -> {out_dir}", file=sys.stderr)
-    for run_id, message in outcome.failed[:ERRORS_LISTED]:
-        print(f"error in run {run_id}: {message}", file=sys.stderr)
-    if len(outcome.failed) > ERRORS_LISTED:
-        print(f"... and {len(outcome.failed) - ERRORS_LISTED} more errors (status error in kpis.csv)", file=sys.stderr)
-    if outcome.interrupted:
-        print(f"interrupted: {outcome.recorded} of {outcome.total} runs recorded; "
-              f"run the same command again to resume", file=sys.stderr)
-        return 130
-    if not args.no_report and outcome.remaining == 0:
+                           retry_errors=args.retry_errors, progress=sys.stderr.isatty(), fail_fast=args.fail_fast)
+    if outcome.interrupted is not None:
+        print(f"interrupted: {outcome.recorded} of {outcome.total} runs recorded; run the same command again "
+              f"to resume", file=sys.stderr)
+        return interrupted(outcome.interrupted)
+    _summarise(campaign, outcome, out_dir, args.debug)
+    if outcome.stopped:
+        print(f"stopped at the first error (--fail-fast): {outcome.recorded} of {outcome.total} runs recorded",
+              file=sys.stderr)
+    elif not args.no_report and outcome.remaining == 0:
         _build_report(out_dir)
-    return 1 if outcome.failed else 0
+    return ExitCode.RUN_ERRORS if outcome.failed else ExitCode.OK
+
+
+def _summarise(campaign: Campaign, outcome: Outcome, out_dir: Path, debug: bool) -> None:
+    """The end-of-campaign lines on stderr: counts, then the failed runs (with ``debug``
+    every one with its traceback, else the first few)."""
+    counts = ", ".join(f"{status} {count}" for status, count in outcome.status_counts.items())
+    rerun = f", {outcome.invalid} rerun for a damaged record or time series" if outcome.invalid else ""
+    print(f"{campaign.name}: {outcome.total} runs, {outcome.executed} run now, {outcome.resumed} already done"
+          f"{rerun}{'; ' + counts if counts else ''} -> {out_dir}", file=sys.stderr)
+    listed = outcome.failed if debug else outcome.failed[:ERRORS_LISTED]
+    for run_id, message, trace in listed:
+        print(f"error in run {run_id}: {message}", file=sys.stderr)
+        if debug:
+            print(trace.rstrip() if trace else "(no traceback: the run's worker process ended)", file=sys.stderr)
+    if len(outcome.failed) > len(listed):
+        print(f"... and {len(outcome.failed) - len(listed)} more errors (status error in kpis.csv; tracebacks "
+              f"with --debug)", file=sys.stderr)
 
 
 def _build_report(out_dir: Path) -> None:
@@ -93,7 +118,7 @@ def _build_report(out_dir: Path) -> None:
 
 def schema_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.schema import campaign_schema
-    from evaluator.campaign.store import write_atomic
+    from evaluator.files import write_atomic
 
     text = json.dumps(campaign_schema(), indent=2) + "\n"
     if args.out is None:
@@ -121,5 +146,17 @@ def validate_command(args: argparse.Namespace) -> int:
 
 
 def report_command(args: argparse.Namespace) -> int:
+    from evaluator.campaign.store import rebuild_kpis
+
+    rebuild_kpis(args.out_dir)
     _build_report(args.out_dir)
-    return 0
+    return ExitCode.OK
+
+
+def export_command(args: argparse.Namespace) -> int:
+    from evaluator.campaign.export import export_csv
+
+    target = args.out or args.out_dir / "csv"
+    count = export_csv(args.out_dir, target)
+    print(f"wrote {count} time series as CSV to {target}", file=sys.stderr)
+    return ExitCode.OK

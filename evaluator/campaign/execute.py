@@ -3,13 +3,17 @@
 :func:`execute_run` runs in a worker process (a process pool or a Dask worker) or in the
 campaign's own process with ``--jobs 1``. It never raises for a failing run: an exception
 anywhere gives a row with status ``error`` and the exception as message, so the campaign goes
-on. Its time series goes to ``timeseries/<run_id>.csv.gz`` (atomically, with a schema line).
+on; the traceback goes with the result into the run's record. Its time series goes to
+``timeseries/<run_id>.parquet`` (atomically, its SHA-256 into the record). Only a failing write
+(disk full, read-only folder) raises: :class:`evaluator.files.WriteError`, which stops the campaign.
 """
 
 from __future__ import annotations
 
 import math
 import time
+import traceback
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,11 +24,10 @@ from evaluator.campaign.expand import RunSpec
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.errors import one_line
 from evaluator.kpi import KPIS, compute_kpis, run_kpis
-from evaluator.trajectory import write_timeseries
+from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 from evaluator.vehicle.params import vehicle_preset, with_model_error
 
 TIMESERIES_DIR = "timeseries"
-TIMESERIES_SUFFIX = ".csv.gz"
 
 
 def timeseries_path(out_dir: str | Path, run_id: str) -> Path:
@@ -50,26 +53,39 @@ def run_config(spec: RunSpec) -> RunConfig:
     return RunConfig(**axes, **car, **spec.settings.run_fields(), fcd_file=None)
 
 
-def error_row(spec: RunSpec, message: str, wall_time: float) -> dict[str, Any]:
-    """The row of a run that failed before it produced results."""
-    return {"run_id": spec.run_id, **spec.axes(), "status": "error", "message": message, "sim_time": math.nan,
+def error_row(spec: RunSpec, message: str, wall_time: float, status: str = "error") -> dict[str, Any]:
+    """The row of a run that ended (``error``, or ``timeout`` when its worker was stopped)
+    before it produced results."""
+    return {"run_id": spec.run_id, **spec.axes(), "status": status, "message": message, "sim_time": math.nan,
             **{name: math.nan for name in KPIS}, **run_kpis(wall_time, math.nan)}
 
 
-def execute_run(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
-    """Run ``spec``, save its time series under ``out_dir`` and return its ``kpis.csv`` row:
-    ``run_id``, the axes, ``status``, ``message``, ``sim_time`` [s], the KPIs of
-    :data:`evaluator.kpi.KPIS` over the evaluation window, ``wall_time`` [s] and
-    ``real_time_factor`` [-]. Never raises for a failing run (status ``error``)."""
+@dataclass(frozen=True)
+class Executed:
+    """What one run leaves for its record: its ``kpis.csv`` ``row``, the SHA-256 (hex) of its
+    saved time series (None when it has none) and the ``traceback`` of an ``error`` run."""
+
+    row: dict[str, Any]
+    series_digest: str | None = None
+    traceback: str | None = None
+
+
+def execute_run(spec: RunSpec, out_dir: str | Path) -> Executed:
+    """Run ``spec``, save its time series under ``out_dir`` and return its row: ``run_id``,
+    the axes, ``status``, ``message``, ``sim_time`` [s], the KPIs of :data:`evaluator.kpi.KPIS`
+    over the evaluation window, ``wall_time`` [s] and ``real_time_factor`` [-]. Never raises
+    for a failing run (status ``error``, with its traceback); raises
+    :class:`evaluator.files.WriteError` when the time series cannot be written."""
     started = time.perf_counter()
     try:
         load_plugins(spec.settings.plugins)
         result = run_cosim(run_config(spec))
         kpis = compute_kpis(result.timeseries, spec.settings.evaluation_window, spec.settings.kpi)
-        write_timeseries(result.timeseries, timeseries_path(out_dir, spec.run_id))
     except Exception as error:  # a failing run is a result, never the end of the campaign
-        return error_row(spec, one_line(error), time.perf_counter() - started)
+        return Executed(error_row(spec, one_line(error), time.perf_counter() - started),
+                        traceback=traceback.format_exc())
+    digest = write_timeseries(result.timeseries, timeseries_path(out_dir, spec.run_id))
     message = " ".join(result.message.split())
-    return {"run_id": spec.run_id, **spec.axes(), "status": result.status, "message": message,
-            "sim_time": result.sim_time, **kpis, **run_kpis(result.wall_time, result.sim_time)}
-
+    return Executed({"run_id": spec.run_id, **spec.axes(), "status": result.status, "message": message,
+                     "sim_time": result.sim_time, **kpis, **run_kpis(result.wall_time, result.sim_time)}, digest,
+                    result.traceback)

@@ -1,45 +1,46 @@
-"""Running a campaign: in this process, on a local process pool or on a Dask cluster.
+"""Running a campaign: on supervised local worker processes or on a Dask cluster.
 
-:func:`run_campaign` opens the output directory (refusing one that holds another campaign),
-skips the runs that already have a record (resume), executes the others on the chosen
-backend and records each one as it finishes, with a progress bar on stderr (done/total,
-runs that are not ``ok``, errors, ETA). Backends:
+:func:`run_campaign` takes the output folder's lock (one campaign per folder), opens the
+folder (refusing one that holds another campaign), skips the runs that already have a valid
+record (resume), executes the others on the chosen backend and records each one as it
+finishes, with a progress bar on stderr when it is a terminal (done/total, runs that are not
+``ok``, errors, ETA). Backends:
 
-- ``jobs == 1``: in this process, one run after the other (libsumo is restarted per run).
-- ``jobs > 1``: a :class:`concurrent.futures.ProcessPoolExecutor` of ``jobs`` worker
-  processes (one libsumo each, reused for many runs), fed one run per free worker, so stopping
-  leaves no queue of started-but-unwanted runs. The workers are forked from a fresh fork
-  server that has imported the run code once (``spawn`` where there is no fork server), so
-  starting and ending them is cheap; nothing of the campaign process is inherited.
+- local (any ``jobs``, 1 included): :class:`evaluator.campaign.workers.SupervisedPool`, whose
+  workers are watched for hangs (``time_limit``) and crashes; the campaign process itself
+  never executes a run, so no run can take it down.
 - Dask: ``dask.distributed`` on the scheduler at an address, or on a local cluster of ``jobs``
   single-threaded worker processes. Workers must see the output directory at the same path
   and import the same packages and plug-ins.
 
-Ctrl-C stops cleanly: pending runs are cancelled, runs in flight are abandoned (their worker
-processes are ended), finished runs stay recorded and ``kpis.csv`` is rewritten; the
-command exits with 130 and the same command resumes.
+SIGINT (Ctrl-C) and SIGTERM stop cleanly: the workers are ended (abandoning the runs in
+flight), finished runs stay recorded, ``kpis.csv`` and the manifest are rewritten from the
+records, and :class:`Outcome` says which signal stopped it (the CLI exits 130 or 143); the
+same command resumes. With ``fail_fast`` the campaign stops the same way after the first run
+with status ``error``.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Iterator
 
-from evaluator.campaign.execute import error_row, execute_run
+from evaluator.campaign.execute import Executed, error_row, execute_run
 from evaluator.campaign.expand import RunSpec
+from evaluator.campaign.lock import FolderLock
+from evaluator.campaign.store import ResultStore, utc_now
 from evaluator.campaign.values import Campaign
-from evaluator.campaign.store import ResultStore
+from evaluator.campaign.workers import SupervisedPool
 from evaluator.errors import SimulationError
 from evaluator.extras import require
+from evaluator.files import WriteError
 
 KPIS_REWRITE_INTERVAL = 1.0
 """Shortest time between two rewrites of ``kpis.csv`` during a campaign [s] (the records are
@@ -51,16 +52,20 @@ DASK_CONNECT_TIMEOUT = 30.0
 @dataclass(frozen=True)
 class Outcome:
     """What a campaign session did: ``total`` runs, ``executed`` now, ``resumed`` (recorded
-    before), ``recorded`` (all recorded runs now), their ``status_counts``, the ``failed``
-    runs as (run id, message) pairs in expansion order, and whether it was ``interrupted``."""
+    before), ``recorded`` (all recorded runs now), ``invalid`` (records set aside because they
+    or their time series were damaged; those runs ran again), their ``status_counts``, the
+    ``failed`` runs as (run id, message, traceback or None) in expansion order, the signal
+    that ``interrupted`` it (None) and whether ``fail_fast`` stopped it."""
 
     total: int
     executed: int
     resumed: int
     recorded: int
+    invalid: int
     status_counts: dict[str, int]
-    failed: tuple[tuple[str, str], ...]
-    interrupted: bool
+    failed: tuple[tuple[str, str, str | None], ...]
+    interrupted: int | None
+    stopped: bool
 
     @property
     def remaining(self) -> int:
@@ -68,88 +73,40 @@ class Outcome:
         return self.total - self.recorded
 
 
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM reached the campaign process (``signum``)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _StopOnSignals:
+    """Turns the first SIGINT or SIGTERM into :class:`Interrupted` and ignores the ones that
+    follow while the campaign closes; restores the previous handlers on exit. Only in the
+    main thread (elsewhere signals cannot be handled and nothing changes)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __enter__(self) -> "_StopOnSignals":
+        self._previous = {}
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {signum: signal.signal(signum, self._raise) for signum in self.SIGNALS}
+        return self
+
+    def _raise(self, signum: int, frame) -> None:
+        for other in self.SIGNALS:
+            signal.signal(other, signal.SIG_IGN)
+        raise Interrupted(signum)
+
+    def __exit__(self, *exc_info) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+
 def default_jobs() -> int:
     """The number of worker processes when neither ``--jobs`` nor the campaign sets it."""
     return os.cpu_count() or 1
-
-
-def _ignore_interrupts() -> None:
-    """Pool worker initializer: Ctrl-C is handled by the campaign process alone."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-class InProcess:
-    """Runs one after the other in this process."""
-
-    def __enter__(self) -> "InProcess":
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        return None
-
-    def run(self, todo: list[RunSpec], out_dir: Path) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
-        for spec in todo:
-            yield spec, execute_run(spec, out_dir)
-
-
-class ProcessPool:
-    """A pool of ``jobs`` worker processes, one run per free worker."""
-
-    def __init__(self, jobs: int) -> None:
-        self.jobs = jobs
-        self._before: set = set()
-        self._executor: ProcessPoolExecutor | None = None
-
-    def _start(self) -> ProcessPoolExecutor:
-        if "forkserver" in multiprocessing.get_all_start_methods():
-            context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload([execute_run.__module__])
-        else:
-            context = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(max_workers=self.jobs, mp_context=context, initializer=_ignore_interrupts)
-
-    def __enter__(self) -> "ProcessPool":
-        self._before = set(multiprocessing.active_children())
-        self._executor = self._start()
-        return self
-
-    def __exit__(self, exc_type, *exc_info) -> None:
-        if exc_type is None:
-            self._executor.shutdown(wait=True)
-            return
-        self._executor.shutdown(wait=False, cancel_futures=True)
-        for process in set(multiprocessing.active_children()) - self._before:  # this pool's workers
-            process.terminate()
-        for process in set(multiprocessing.active_children()) - self._before:
-            process.join(timeout=5.0)
-
-    def run(self, todo: list[RunSpec], out_dir: Path) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
-        waiting = iter(todo)
-        running: dict = {}
-
-        def fill() -> None:
-            for spec in waiting:
-                running[self._executor.submit(execute_run, spec, out_dir)] = spec
-                if len(running) == self.jobs:
-                    return
-
-        fill()
-        while running:
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            finished, broken = [], False
-            for future in [f for f in running if f in done]:  # in submission order
-                spec = running.pop(future)
-                try:
-                    finished.append((spec, future.result()))
-                except BrokenProcessPool:
-                    broken = True
-                    finished.append((spec, error_row(spec, "a worker process died while this run was in flight "
-                                                           "(a crash or a kill); rerun with --retry-errors", math.nan)))
-            if broken:
-                self._executor.shutdown(wait=False, cancel_futures=True)
-                self._executor = self._start()
-            fill()  # before the results are recorded, so that no worker waits for the records
-            yield from finished
 
 
 class DaskCluster:
@@ -184,7 +141,7 @@ class DaskCluster:
         if self._cluster is not None:
             self._cluster.close()
 
-    def run(self, todo: list[RunSpec], out_dir: Path) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+    def run(self, todo: list[RunSpec], out_dir: Path) -> Iterator[tuple[RunSpec, Executed]]:
         from dask.distributed import as_completed
 
         specs = {}
@@ -195,32 +152,37 @@ class DaskCluster:
         for future in as_completed(self._futures):
             spec = specs[future.key]
             try:
-                row = future.result()
+                executed = future.result()
+            except WriteError:
+                raise
             except Exception as error:  # the task failed on the cluster (a worker lost, a pickling error)
-                row = error_row(spec, f"the Dask task failed: {type(error).__name__}: {error}", math.nan)
-            yield spec, row
-
-
-def _progress(campaign: Campaign, total: int, done: int, enabled: bool):
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=done, unit="run", desc=campaign.name, file=sys.stderr, dynamic_ncols=True,
-                disable=not enabled, smoothing=0.05)
+                executed = Executed(error_row(spec, f"the Dask task failed: {type(error).__name__}: {error}", math.nan))
+            yield spec, executed
 
 
 def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, *, jobs: int | None = None,
-                 scheduler: str | None = None, retry_errors: bool = False, progress: bool = True) -> Outcome:
-    """Execute the runs of ``campaign`` that ``out_dir`` has no record of.
+                 scheduler: str | None = None, retry_errors: bool = False, progress: bool = True,
+                 fail_fast: bool = False) -> Outcome:
+    """Execute the runs of ``campaign`` that ``out_dir`` has no valid record of.
 
     Parameters
     ----------
     campaign, specs : the campaign and its expansion.
-    out_dir : the output directory (created; refused when it holds another campaign).
+    out_dir : the output directory (created; refused when it holds another campaign or
+        another campaign is writing it).
     jobs : worker processes; default the campaign's ``execution.jobs``, else all cores.
     scheduler : a Dask scheduler address; with it (or ``execution.mode: dask``) the runs go
         to Dask.
     retry_errors : also run again the recorded runs whose status is ``error``.
     progress : show the progress bar on stderr.
+    fail_fast : stop after the first run with status ``error``.
+
+    Raises
+    ------
+    ConfigError
+        The folder holds another campaign or is in use (nothing written).
+    WriteError
+        A file could not be written (disk full, read-only folder); the campaign stopped.
     """
     execution = campaign.execution
     scheduler = scheduler or execution.scheduler
@@ -229,41 +191,54 @@ def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, 
     out_dir = Path(out_dir).resolve()
     store = ResultStore(out_dir, campaign, specs)
     store.check()
-    backend = DaskCluster(scheduler, jobs) if mode == "dask" else ProcessPool(jobs) if jobs > 1 else InProcess()
-    executed, resumed, interrupted, begun, bar = 0, 0, False, False, None
-    try:
-        with backend:
-            store.begin({"mode": mode, "jobs": jobs, "scheduler": scheduler})
-            begun = True
-            if retry_errors:
-                store.forget([run_id for run_id, row in store.rows.items() if row["status"] == "error"])
-            todo = [spec for spec in specs if spec.run_id not in store.rows]
-            resumed = len(specs) - len(todo)
-            counts = store.status_counts()
-            bar = _progress(campaign, len(specs), resumed, progress)
-            bar.set_postfix_str(_postfix(counts))
-            last_write = time.monotonic()
-            for spec, row in backend.run(todo, out_dir):
-                store.save(spec, row)
-                executed += 1
-                counts[row["status"]] = counts.get(row["status"], 0) + 1
-                bar.set_postfix_str(_postfix(counts), refresh=False)
-                bar.update()
-                if time.monotonic() - last_write >= KPIS_REWRITE_INTERVAL:
-                    store.write_kpis()
-                    last_write = time.monotonic()
-    except KeyboardInterrupt:  # the backend has stopped its workers on the way out
-        interrupted = True
-    finally:
-        if bar is not None:
-            bar.close()
-        if begun:
-            store.finish(executed, interrupted)
+    executed, resumed, interrupted, stopped, begun, bar = 0, 0, None, False, False, None
+    with _StopOnSignals(), FolderLock(out_dir, utc_now()):
+        backend = DaskCluster(scheduler, jobs) if mode == "dask" else SupervisedPool(jobs)
+        try:
+            with backend:
+                store.begin({"mode": mode, "jobs": jobs, "scheduler": scheduler})
+                begun = True
+                if retry_errors:
+                    store.forget([run_id for run_id, row in store.rows.items() if row["status"] == "error"])
+                todo = [spec for spec in specs if spec.run_id not in store.rows]
+                resumed = len(specs) - len(todo)
+                counts = store.status_counts()
+                bar = _progress(campaign, len(specs), resumed, progress)
+                bar.set_postfix_str(_postfix(counts))
+                last_write = time.monotonic()
+                for spec, result in backend.run(todo, out_dir):
+                    store.save(spec, result)
+                    executed += 1
+                    status = result.row["status"]
+                    counts[status] = counts.get(status, 0) + 1
+                    bar.set_postfix_str(_postfix(counts), refresh=False)
+                    bar.update()
+                    if fail_fast and status == "error":
+                        stopped = True
+                        break
+                    if time.monotonic() - last_write >= KPIS_REWRITE_INTERVAL:
+                        store.write_kpis()
+                        last_write = time.monotonic()
+        except Interrupted as signalled:  # the backend has ended its workers on the way out
+            interrupted = signalled.signum
+        finally:
+            if bar is not None:
+                bar.close()
+            if begun:
+                store.finish(executed, interrupted is not None or stopped)
     rows = [store.rows[spec.run_id] for spec in specs if spec.run_id in store.rows]
     return Outcome(total=len(specs), executed=executed, resumed=resumed, recorded=len(rows),
-                   status_counts=store.status_counts(),
-                   failed=tuple((row["run_id"], row["message"]) for row in rows if row["status"] == "error"),
-                   interrupted=interrupted)
+                   invalid=len(store.invalid), status_counts=store.status_counts(),
+                   failed=tuple((row["run_id"], row["message"], store.tracebacks.get(row["run_id"]))
+                                for row in rows if row["status"] == "error"),
+                   interrupted=interrupted, stopped=stopped)
+
+
+def _progress(campaign: Campaign, total: int, done: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, unit="run", desc=campaign.name, file=sys.stderr, dynamic_ncols=True,
+                disable=not enabled, smoothing=0.05)
 
 
 def _postfix(counts: dict[str, int]) -> str:

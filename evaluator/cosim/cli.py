@@ -74,7 +74,8 @@ def run_command(args: argparse.Namespace) -> int:
     from evaluator.cosim.loop import RunConfig, run_cosim
     from evaluator.kpi import compute_kpis, run_kpis
     from evaluator.scenario import load_scenario
-    from evaluator.trajectory import write_timeseries
+    from evaluator.files import strict_json, write_atomic
+    from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 
     scenario = load_scenario(args.scenario)
     vehicle = vehicle_preset(args.vehicle)
@@ -99,13 +100,13 @@ def run_command(args: argparse.Namespace) -> int:
         if created and not any(out.iterdir()):
             out.rmdir()
         raise
-    write_timeseries(result.timeseries, out / "timeseries.csv.gz")
+    write_timeseries(result.timeseries, out / f"timeseries{TIMESERIES_SUFFIX}")
     kpis = {**compute_kpis(result.timeseries), **run_kpis(result.wall_time, result.sim_time)}
     record = {"scenario": scenario.name, "net_file": str(Path(scenario.net_file).resolve()),
               "route_files": [str(Path(f).resolve()) for f in scenario.route_files],
               "controller": args.controller, "seed": args.seed, "status": result.status,
               "message": result.message, "sim_time": result.sim_time, "kpis": kpis}
-    (out / RUN_RECORD).write_text(json.dumps(record, indent=2, default=float))
+    write_atomic(out / RUN_RECORD, strict_json(record))
     if args.fcd:
         _write_vtypes(scenario.route_files, vehicle, out / VTYPES_FILE)
     print(f"{scenario.name} {args.controller} seed {args.seed}: {result.status} ({result.message}); "

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -99,13 +100,15 @@ class RunConfig(ControlSetup):
 
 @dataclass
 class RunResult:
-    """status (one of STATUSES), message, the time series, wall time [s], simulated time [s]."""
+    """status (one of STATUSES), message, the time series, wall time [s], simulated time [s]
+    and, for a run that ended in ``error`` with an exception, its formatted traceback."""
 
     status: str
     message: str
     timeseries: pd.DataFrame
     wall_time: float
     sim_time: float
+    traceback: str | None = None
 
 
 def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
@@ -115,7 +118,7 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     started = time.perf_counter()
     ego: EgoVehicle | None = None
     session: SumoSession | None = None
-    status, message, t = "ok", "", 0.0
+    status, message, t, trace = "ok", "", 0.0, None
     cosim_log = np.empty((0, len(COSIM_COLUMNS)))
     try:
         scenario = config.scenario
@@ -176,9 +179,9 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     except EvaluatorError as error:
         if raise_user_errors:
             raise
-        status, message = "error", str(error)
+        status, message, trace = "error", str(error), traceback.format_exc()
     except Exception as error:  # a bug: the run fails, the campaign goes on
-        status, message = "error", f"{type(error).__name__}: {error}"
+        status, message, trace = "error", f"{type(error).__name__}: {error}", traceback.format_exc()
     finally:
         if session is not None:
             session.close()
@@ -188,7 +191,7 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
                              columns=list(ego.columns + COSIM_COLUMNS))
     else:
         frame = pd.DataFrame()
-    return RunResult(status, message, frame, time.perf_counter() - started, t)
+    return RunResult(status, message, frame, time.perf_counter() - started, t, trace)
 
 
 def _ending(result, ego: EgoVehicle, observation, sumo_residual: float, config: RunConfig) -> tuple[str, str]:

@@ -3,7 +3,7 @@
 The directory (written by the campaign runner) holds ``kpis.csv`` (one row per run: ``run_id``,
 the axis columns :data:`AXES` and ``seed``, ``status``, ``message``, ``sim_time``, the KPI
 columns of :data:`evaluator.kpi.KPIS` and :data:`evaluator.kpi.RUN_KPIS`), ``manifest.json``
-and ``timeseries/<run_id>.csv.gz``. Axis values are kept as the strings of ``kpis.csv`` (``mu``
+and ``timeseries/<run_id>.parquet``. Axis values are kept as the strings of ``kpis.csv`` (``mu``
 is empty when the scenario's own friction applies) so that grouping never meets NaN; the
 report orders them with :meth:`CampaignResults.order`, never by file order, so a report does
 not depend on the order in which runs finished.
@@ -24,7 +24,7 @@ from evaluator.campaign.axes import AXIS_COLUMNS, SORT_COLUMNS
 from evaluator.cosim.loop import STATUSES
 from evaluator.errors import EvaluatorError, one_line
 from evaluator.kpi import KPIS, RUN_KPIS
-from evaluator.trajectory import read_timeseries
+from evaluator.trajectory import TIMESERIES_SUFFIX, read_timeseries
 
 AXES = tuple(column for column in AXIS_COLUMNS if column != "seed")
 """The swept axes of ``kpis.csv`` apart from ``seed``; a summary cell is one value of each."""
@@ -158,7 +158,7 @@ class CampaignResults:
     def timeseries(self, run_id: str) -> pd.DataFrame | None:
         """The saved time series of a run, None when the run has no file."""
         if run_id not in self._series:
-            path = self.directory / "timeseries" / f"{run_id}.csv.gz"
+            path = self.directory / "timeseries" / f"{run_id}{TIMESERIES_SUFFIX}"
             if not path.is_file():
                 self._series[run_id] = None
             else:
