@@ -285,7 +285,10 @@ class ResultStore:
         self.write_kpis()
 
     def save(self, spec: RunSpec, executed: Executed) -> None:
-        """Record a finished run (atomically): its identity, row, time-series digest and traceback."""
+        """Record a finished run (atomically): its identity, row, time-series digest and traceback.
+        The row's ``run_id`` and axis columns are this process's (those of ``spec``): the worker
+        that ran it may be another process with another axis table (a Dask worker, a test)."""
+        executed = dataclasses.replace(executed, row={**executed.row, "run_id": spec.run_id, **spec.axes()})
         series = None
         if executed.series_digest is not None:
             series = {"file": timeseries_path(self.out_dir, spec.run_id).relative_to(self.out_dir).as_posix(),
