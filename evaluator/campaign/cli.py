@@ -13,7 +13,7 @@ from evaluator.resources import campaign_file
 
 if TYPE_CHECKING:
     from evaluator.campaign.runner import Outcome
-    from evaluator.campaign.values import Campaign
+    from evaluator.campaign.campaign import Campaign
 
 RESULTS_ROOT = Path("results")
 """Parent of the default output directory ``results/<campaign name>`` (relative to the

@@ -24,6 +24,7 @@ from evaluator.campaign.expand import RunSpec
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.errors import one_line
 from evaluator.kpi import KPIS, compute_kpis, run_kpis
+from evaluator.status import Status
 from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 from evaluator.vehicle.params import vehicle_preset, with_model_error
 
@@ -53,7 +54,7 @@ def run_config(spec: RunSpec) -> RunConfig:
     return RunConfig(**axes, **car, **spec.settings.run_fields(), fcd_file=None)
 
 
-def error_row(spec: RunSpec, message: str, wall_time: float, status: str = "error") -> dict[str, Any]:
+def error_row(spec: RunSpec, message: str, wall_time: float, status: str = Status.ERROR) -> dict[str, Any]:
     """The row of a run that ended (``error``, or ``timeout`` when its worker was stopped)
     before it produced results."""
     return {"run_id": spec.run_id, **spec.axes(), "status": status, "message": message, "sim_time": math.nan,

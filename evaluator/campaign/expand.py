@@ -23,7 +23,8 @@ from functools import cached_property
 from typing import Any
 
 from evaluator.campaign.axes import CASE_KEYS, EXPANSION_ORDER, Case, axis_columns
-from evaluator.campaign.values import Campaign, RunSettings
+from evaluator.campaign.campaign import Campaign
+from evaluator.campaign.values import RunSettings
 from evaluator.errors import ConfigError
 
 RUN_ID_LENGTH = 12

@@ -16,8 +16,8 @@ from typing import Any, Callable, Mapping
 from controllers.registry import load_plugins
 from evaluator.campaign.axes import AXES, AXIS_BY_NAME, CASE_KEYS, Axes, Case, assumed_mu, resolve_label
 from evaluator.campaign.messages import config_error
-from evaluator.campaign.values import (Campaign, Execution, InitialOffset, Rates, Rule, RunSettings, axis_label,
-                                       typed)
+from evaluator.campaign.campaign import Campaign, Rule
+from evaluator.campaign.values import Execution, InitialOffset, Rates, RunSettings, axis_label, typed
 from evaluator.cosim.loop import RunLimits
 from evaluator.errors import ConfigError, EvaluatorError
 from evaluator.kpi import KpiSettings

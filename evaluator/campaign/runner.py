@@ -32,11 +32,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
+from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.execute import Executed, error_row, execute_run
 from evaluator.campaign.expand import RunSpec
 from evaluator.campaign.lock import FolderLock
 from evaluator.campaign.store import ResultStore, utc_now
-from evaluator.campaign.values import Campaign
 from evaluator.campaign.workers import SupervisedPool
 from evaluator.errors import SimulationError
 from evaluator.extras import require

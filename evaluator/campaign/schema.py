@@ -20,7 +20,8 @@ from typing import Any
 from evaluator.campaign.axes import AXES, POSITIVE, object_schema
 from evaluator.campaign.messages import read_yaml, validate
 from evaluator.campaign.parser import Parser
-from evaluator.campaign.values import Campaign, Execution, InitialOffset, Rates
+from evaluator.campaign.campaign import Campaign
+from evaluator.campaign.values import Execution, InitialOffset, Rates
 from evaluator.cosim.loop import RunLimits
 from evaluator.kpi import KpiSettings
 from evaluator.speed import PROFILE_TYPES, SpeedProfile

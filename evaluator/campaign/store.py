@@ -37,10 +37,11 @@ from typing import Any, Iterable
 import pandas as pd
 
 from evaluator.campaign.axes import AXES, AXIS_COLUMNS
+from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.execute import TIMESERIES_DIR, Executed, timeseries_path
 from evaluator.campaign.expand import RunSpec, campaign_hash
 from evaluator.campaign.lock import LOCK_FILE
-from evaluator.campaign.values import Campaign, axis_label
+from evaluator.campaign.values import axis_label
 from evaluator.errors import ConfigError
 from evaluator.files import TEMPORARY_SUFFIX, make_folder, strict_json, write_atomic
 from evaluator.kpi import KPIS, RUN_KPIS

@@ -1,4 +1,4 @@
-"""The values of a campaign: what each axis value, rule and shared setting stands for.
+"""The values of a campaign: what each axis value and shared setting stands for.
 
 Frozen dataclasses, built by :mod:`evaluator.campaign.parser` from a schema-valid file and
 hashed into a run's identity by :mod:`evaluator.campaign.expand` (field names and values are
@@ -12,7 +12,7 @@ import dataclasses
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 from evaluator import defaults
 from evaluator.cosim.loop import RunLimits
@@ -22,9 +22,6 @@ from evaluator.sensing.sensors import SensorNoise
 from evaluator.speed import SpeedProfile
 from evaluator.vehicle.actuator import DEFAULT_TIME_CONSTANT, ActuatorParams
 from evaluator.vehicle.params import MagicFormulaShape, VehicleParams
-
-if TYPE_CHECKING:
-    from evaluator.campaign.axes import Axes, Case
 
 SCENARIO_OWN = "scenario"
 """The value that selects the scenario's own friction zones or speed profile."""
@@ -173,18 +170,6 @@ def axis_label(value: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class Rule:
-    """An ``exclude`` rule: ``conditions`` pairs (axis, allowed labels); a case matches when
-    each named axis has one of its labels."""
-
-    conditions: tuple[tuple[str, tuple[Any, ...]], ...]
-
-    def matches(self, case: Case) -> bool:
-        """True when every condition holds for ``case``."""
-        return all(axis_label(getattr(case, axis)) in labels for axis, labels in self.conditions)
-
-
-@dataclass(frozen=True)
 class RunSettings:
     """What every run of a campaign shares.
 
@@ -212,31 +197,3 @@ class RunSettings:
         return {"duration": self.duration, "traffic_aware": self.traffic_aware, "limits": self.limits,
                 **dataclasses.asdict(self.rates), "initial_lateral_offset": self.initial.lateral_offset,
                 "initial_heading_error": self.initial.heading_error}
-
-
-@dataclass(frozen=True)
-class Campaign:
-    """A validated campaign file.
-
-    Attributes
-    ----------
-    name, description : from the file; ``name`` is the default output folder.
-    file : the campaign file.
-    axes : the value tables of the product.
-    assumed_mu : friction the controller assumes when it does not know the road's [-].
-    exclude, include : rules removing cases from the product, cases added after them.
-    cases : the explicit list of cases that replaces the product, or None.
-    settings : what every run shares.
-    execution : where and how the runs execute (not part of any run's identity).
-    """
-
-    name: str
-    description: str
-    file: Path
-    axes: Axes
-    assumed_mu: float
-    exclude: tuple[Rule, ...]
-    include: tuple[Case, ...]
-    cases: tuple[Case, ...] | None
-    settings: RunSettings
-    execution: Execution

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from evaluator import defaults
 from evaluator.errors import ConfigError, EvaluatorError
+from evaluator.status import Status
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.validation import require_friction
 from evaluator.vehicle.model_codes import PLANT_MODELS
@@ -113,7 +114,7 @@ def run_command(args: argparse.Namespace) -> int:
           f"max |e| {kpis['max_abs_lateral_error']:.3f} m, RMS e {kpis['rms_lateral_error']:.3f} m, "
           f"max |steer| {kpis['max_abs_steer']:.3f} rad, {result.sim_time:.1f} s simulated at "
           f"{kpis['real_time_factor']:.0f}x real time -> {out}")
-    return 1 if result.status == "error" else 0
+    return 1 if result.status == Status.ERROR else 0
 
 
 def _write_vtypes(route_files, vehicle, path: Path) -> None:

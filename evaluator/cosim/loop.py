@@ -9,11 +9,8 @@ the controller sees. A log row at time ``t`` holds the plant at ``t`` and what S
 after its last step, which placed the ego at the plant's pose of that step (with the default
 0.1 s SUMO step, the SUMO columns are sampled at 10 Hz).
 
-A run always ends with a status and the time series so far:
-``ok`` (end of route or duration), ``diverged`` (|lateral error| or |heading error| over the
-limits, or a non-finite state), ``left_road`` (SUMO maps the ego onto no lane), ``collision``,
-``desync`` (SUMO's ego position differs from the plant's by more than the threshold),
-``timeout`` (wall-clock limit), ``error`` (an exception: a bug or broken input).
+A run always ends with a status (:class:`evaluator.status.Status`: ok, diverged, left_road,
+collision, desync, timeout, error) and the time series so far.
 """
 
 from __future__ import annotations
@@ -39,11 +36,11 @@ from evaluator.road.lane_departure import LaneDeparture
 from evaluator.run_setup import ControlSetup
 from evaluator.scenario.scenario import FrictionProfile
 from evaluator.speed import SpeedProfile
+from evaluator.status import STATUSES, Status  # noqa: F401 (STATUSES re-exported for callers of the loop)
 from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
 from evaluator.vehicle.params import VehicleParams
 from evaluator.vehicle.plants import PSI, X, Y
 
-STATUSES = ("ok", "diverged", "left_road", "collision", "desync", "timeout", "error")
 COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_speed_residual",
                  "lane_departure", "collision")
 SUMO_RESIDUAL, COLLISION = COSIM_COLUMNS.index("sumo_residual"), COSIM_COLUMNS.index("collision")
@@ -100,7 +97,7 @@ class RunConfig(ControlSetup):
 
 @dataclass
 class RunResult:
-    """status (one of STATUSES), message, the time series, wall time [s], simulated time [s]
+    """status (a :class:`~evaluator.status.Status`), message, the time series, wall time [s], simulated time [s]
     and, for a run that ended in ``error`` with an exception, its formatted traceback."""
 
     status: str
@@ -118,7 +115,7 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
     started = time.perf_counter()
     ego: EgoVehicle | None = None
     session: SumoSession | None = None
-    status, message, t, trace = "ok", "", 0.0, None
+    status, message, t, trace = Status.OK, "", 0.0, None
     cosim_log = np.empty((0, len(COSIM_COLUMNS)))
     try:
         scenario = config.scenario
@@ -172,16 +169,16 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
             session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
             observation = session.step(ego.vx)
             if time.perf_counter() - started > config.limits.wall_time:
-                status, message = "timeout", f"wall-clock limit {config.limits.wall_time} s reached at t = {t:.2f} s"
+                status, message = Status.TIMEOUT, f"wall-clock limit {config.limits.wall_time} s reached at t = {t:.2f} s"
                 break
     except BadCommand as error:  # the controller's output, not the user's input: the run's status
         status, message = error.status, str(error)
     except EvaluatorError as error:
         if raise_user_errors:
             raise
-        status, message, trace = "error", str(error), traceback.format_exc()
+        status, message, trace = Status.ERROR, str(error), traceback.format_exc()
     except Exception as error:  # a bug: the run fails, the campaign goes on
-        status, message, trace = "error", f"{type(error).__name__}: {error}", traceback.format_exc()
+        status, message, trace = Status.ERROR, f"{type(error).__name__}: {error}", traceback.format_exc()
     finally:
         if session is not None:
             session.close()
@@ -202,22 +199,22 @@ def _ending(result, ego: EgoVehicle, observation, sumo_residual: float, config: 
     row = ego.row(ego.rows - 1)
     limits = config.limits
     if code == seg.DURATION:
-        return "ok", "duration reached"
+        return Status.OK, "duration reached"
     if code == seg.END_OF_ROUTE:
-        return "ok", "end of route"
+        return Status.OK, "end of route"
     if code == seg.DIVERGED:
-        return "diverged", f"non-finite state at t = {t + tick:.2f} s"
+        return Status.DIVERGED, f"non-finite state at t = {t + tick:.2f} s"
     if code == seg.BAD_STEER:
-        return "diverged", f"controller {config.controller!r} returned steer {result.steer!r} at t = {t:.2f} s"
+        return Status.DIVERGED, f"controller {config.controller!r} returned steer {result.steer!r} at t = {t:.2f} s"
     if code == seg.COLLISION:
-        return "collision", f"collision with {observation.collision_with} at t = {t:.2f} s"
+        return Status.COLLISION, f"collision with {observation.collision_with} at t = {t:.2f} s"
     if code == seg.LEFT_ROAD:
-        return "left_road", f"the ego is on no lane at t = {t:.2f} s (s = {row['s']:.1f} m)"
+        return Status.LEFT_ROAD, f"the ego is on no lane at t = {t:.2f} s (s = {row['s']:.1f} m)"
     if code == seg.LATERAL_LIMIT:
-        return "diverged", f"|lateral error| {abs(row['lateral_error']):.2f} m > {limits.max_lateral_error} m at t = {t:.2f} s"
+        return Status.DIVERGED, f"|lateral error| {abs(row['lateral_error']):.2f} m > {limits.max_lateral_error} m at t = {t:.2f} s"
     if code == seg.HEADING_LIMIT:
-        return "diverged", f"|heading error| {abs(row['heading_error']):.2f} rad > {limits.max_heading_error:.2f} rad at t = {t:.2f} s"
-    return "desync", f"SUMO's ego is {sumo_residual:.3f} m from the plant's at t = {t:.2f} s"
+        return Status.DIVERGED, f"|heading error| {abs(row['heading_error']):.2f} rad > {limits.max_heading_error:.2f} rad at t = {t:.2f} s"
+    return Status.DESYNC, f"SUMO's ego is {sumo_residual:.3f} m from the plant's at t = {t:.2f} s"
 
 
 def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams, departure: bool) -> np.ndarray:

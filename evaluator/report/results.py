@@ -21,7 +21,7 @@ from typing import Any, Collection, Mapping
 import pandas as pd
 
 from evaluator.campaign.axes import AXIS_COLUMNS, SORT_COLUMNS
-from evaluator.cosim.loop import STATUSES
+from evaluator.status import STATUSES
 from evaluator.errors import EvaluatorError, one_line
 from evaluator.kpi import KPIS, RUN_KPIS
 from evaluator.trajectory import TIMESERIES_SUFFIX, read_timeseries

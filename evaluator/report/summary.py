@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from evaluator.cosim.loop import STATUSES
+from evaluator.status import STATUSES
 from evaluator.kpi import KPIS
 from evaluator.report.results import AXES, KPI_COLUMNS, SORT_AXES, CampaignResults
 from evaluator.report.tables import Table, format_number, format_stat

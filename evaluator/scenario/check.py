@@ -211,20 +211,3 @@ def check_scenario(scenario: Scenario, *, max_lateral_acceleration: float = MAX_
         speed_min=float(np.nanmin(speed.speed)), speed_max=float(np.nanmax(speed.speed)),
         start_s=float(speed.s[0]), end_s=float(speed.s[-1]), expected_duration=float(speed.time[-1]),
         traffic=str(scenario.traffic()), network_matches_sources=matches, findings=tuple(findings), speed=speed)
-
-
-def write_check_report(scenario: Scenario, report: CheckReport, out_dir: Path, *, figure: bool = True) -> list[Path]:
-    """Write ``check.md`` (and ``check.png`` with ``figure``) into ``out_dir``."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    figure_name = None
-    if figure:
-        from evaluator.report.scenario_figures import plot_scenario_check
-
-        figure_name = "check.png"
-        written.append(plot_scenario_check(scenario.reference_path(), scenario.friction_profile(), report,
-                                           out_dir / figure_name))
-    markdown = out_dir / "check.md"
-    markdown.write_text(report.to_markdown(figure_name), encoding="utf-8")
-    return [markdown, *written]

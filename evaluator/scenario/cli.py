@@ -117,7 +117,8 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    from evaluator.scenario.check import FRICTION_UTILISATION, MAX_LATERAL_ACCELERATION, check_scenario, write_check_report
+    from evaluator.scenario.check import FRICTION_UTILISATION, MAX_LATERAL_ACCELERATION, check_scenario
+    from evaluator.scenario.check_report import write_check_report
     from evaluator.scenario.scenario import load_scenario
 
     scenario = load_scenario(args.name, args.root)

@@ -26,7 +26,8 @@ from evaluator.scenario.build import default_type_map, run_netconvert
 from evaluator.scenario.permissions import EGO_VCLASS, check_lane_permissions
 from evaluator.scenario.road_types import (DroppedType, check_vclasses, dropped_road_types, network_edge_types,
                                            osm_way_types, type_permissions)
-from evaluator.scenario.check import CheckReport, check_scenario, write_check_report
+from evaluator.scenario.check import CheckReport, check_scenario
+from evaluator.scenario.check_report import write_check_report
 from evaluator.scenario.scenario import SCENARIO_FILE, Scenario, Sources, load_scenario
 
 OSM_OPTIONS = ("--remove-edges.isolated", "--junctions.join", "--tls.guess-signals", "--tls.discard-simple",

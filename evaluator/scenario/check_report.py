@@ -1,22 +1,31 @@
-"""The figure of a scenario check: the path, its curvature and the speed against the
-lateral-acceleration limit (matplotlib's object API, no global backend)."""
+"""The written result of a scenario check: ``check.md`` and its figure ``check.png`` (the
+path, its curvature and the speed against the lateral-acceleration limit; matplotlib's object
+API, no global backend).
+
+The check itself (:mod:`evaluator.scenario.check`) draws nothing; this module imports
+matplotlib only when it draws, so a check never loads matplotlib or the report package.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from evaluator.road.reference_path import PolylinePath
 from evaluator.scenario.check import CheckReport
-from evaluator.scenario.scenario import FrictionProfile
+
+if TYPE_CHECKING:
+    from evaluator.road.reference_path import PolylinePath
+    from evaluator.scenario.scenario import FrictionProfile, Scenario
 
 
 def plot_scenario_check(path: PolylinePath, friction: FrictionProfile, report: CheckReport, out_file: Path) -> Path:
     """Write a PNG with three panels: the path in the plane (friction zones marked, start as a
     dot), curvature [1/m] over s [m], and the profile's speed with the allowed speed [m/s]."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(8.0, 10.0), layout="constrained")
     FigureCanvasAgg(figure)
     plane, curvature, speed = figure.subplots(3, 1, height_ratios=(1.6, 1.0, 1.0))
@@ -51,3 +60,18 @@ def plot_scenario_check(path: PolylinePath, friction: FrictionProfile, report: C
     out_file = Path(out_file)
     figure.savefig(out_file, dpi=100, metadata={"Software": None})
     return out_file
+
+
+def write_check_report(scenario: Scenario, report: CheckReport, out_dir: Path, *, figure: bool = True) -> list[Path]:
+    """Write ``check.md`` (and ``check.png`` with ``figure``) into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    figure_name = None
+    if figure:
+        figure_name = "check.png"
+        written.append(plot_scenario_check(scenario.reference_path(), scenario.friction_profile(), report,
+                                           out_dir / figure_name))
+    markdown = out_dir / "check.md"
+    markdown.write_text(report.to_markdown(figure_name), encoding="utf-8")
+    return [markdown, *written]
