@@ -31,10 +31,10 @@ from evaluator.campaign.values import (NOMINAL, SCENARIO_OWN, ControllerVariant,
 from evaluator.errors import ConfigError
 from evaluator.campaign.preflight import checked_scenario
 from evaluator.scenario import Scenario, load_scenario, scenario_names
+from evaluator.schemas import MU, POSITIVE, number
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.sensing.sensors import SensorNoise
 from evaluator.speed import SpeedProfile, parse_speed_profile
-from evaluator.validation import MAX_FRICTION
 from evaluator.vehicle.actuator import DEFAULT_TIME_CONSTANT, ActuatorParams
 from evaluator.vehicle.model_codes import PLANT_MODELS
 from evaluator.vehicle.params import MODEL_ERROR_FIELDS, PRESETS, MagicFormulaShape
@@ -96,10 +96,6 @@ class AxisDef:
     run_fields: Callable[[Any], dict[str, Any]] | None = None
 
 
-def _number(**bounds: float) -> dict[str, Any]:
-    return {"type": "number", **bounds}
-
-
 def _list(item: dict[str, Any], description: str, unique: bool = False) -> dict[str, Any]:
     schema = {"type": "array", "description": description, "minItems": 1, "items": item}
     return {**schema, "uniqueItems": True} if unique else schema
@@ -132,8 +128,6 @@ def object_schema(cls: type, value: Callable[[dataclasses.Field], dict[str, Any]
     return {**schema, "description": description} if description else schema
 
 
-POSITIVE = _number(exclusiveMinimum=0)
-MU = _number(exclusiveMinimum=0, maximum=MAX_FRICTION, description=f"friction coefficient in (0, {MAX_FRICTION}]")
 OWN = {"const": SCENARIO_OWN, "description": f"{SCENARIO_OWN!r} (the scenario's own)"}
 
 
@@ -245,12 +239,12 @@ PLANT = AxisDef(
         "actuator": {"oneOf": [
             {"enum": ["vehicle", "ideal"],
              "description": "vehicle: the vehicle's steering limits and a lag; ideal: no lag, no limits"},
-            object_schema(ActuatorParams, lambda f: _number(minimum=0) if f.name == "time_constant" else POSITIVE,
+            object_schema(ActuatorParams, lambda f: number(minimum=0) if f.name == "time_constant" else POSITIVE,
                           description="lag [s] and limits [rad/s], [rad]; omitted limits are the vehicle's"),
         ]},
         "tyre": {"type": "object", "additionalProperties": False, "required": ["C", "E"],
                  "description": "Magic Formula shape C in [1, 2) and curvature E <= 1 of both axles",
-                 "properties": {"C": _number(minimum=1, exclusiveMaximum=2), "E": _number(maximum=1)}},
+                 "properties": {"C": number(minimum=1, exclusiveMaximum=2), "E": number(maximum=1)}},
     }, "plant models or variants"),
     default=[defaults.PLANT],
     parse=lambda c, value: c.unique("plants", [_plant(v) for v in value]),
@@ -350,7 +344,7 @@ SPEED_PROFILE = AxisDef(
 MODEL_ERROR = AxisDef(
     name="model_error", value_type="ModelError", key="model_errors",
     schema=_named_table({"type": "object", "additionalProperties": False,
-                         "properties": {name: _number(exclusiveMinimum=0, maximum=MAX_MULTIPLIER)
+                         "properties": {name: number(exclusiveMinimum=0, maximum=MAX_MULTIPLIER)
                                         for name in MODEL_ERROR_FIELDS}},
                         "name -> multipliers of the controller model's parameters"),
     default={NOMINAL: {}},
@@ -373,7 +367,7 @@ def _sensing(context: Context, value: str | Mapping[str, Any], key: str) -> Sens
 SENSING = AxisDef(
     name="sensing", value_type="SensingVariant", key="sensing",
     schema=_variants("mode", {"enum": list(SENSING_MODES)}, "a sensing mode with the default noise",
-                     {"noise": object_schema(SensorNoise, lambda f: _number() if "bias" in f.name else _number(minimum=0))},
+                     {"noise": object_schema(SensorNoise, lambda f: number() if "bias" in f.name else number(minimum=0))},
                      "sensing modes or variants"),
     default=[defaults.SENSING],
     parse=lambda c, value: c.unique("sensing", [_sensing(c, v, f"sensing[{i}]") for i, v in enumerate(value)]),

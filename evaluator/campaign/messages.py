@@ -3,18 +3,19 @@
 Every problem with a file is a :class:`~evaluator.errors.ConfigError` of one line,
 ``FILE: key.path: what is wrong; allowed: ...`` (:func:`config_error`): YAML that does not
 parse or repeats a key (:func:`read_yaml`), a break of the JSON schema, reported at the most
-relevant key with what the schema allows there in words (:func:`validate`), and the checks of
-:mod:`evaluator.campaign.parser`.
+relevant key with what the schema allows there in words (:func:`validate`, worded by
+:func:`evaluator.schemas.schema_violation`), and the checks of :mod:`evaluator.campaign.parser`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
 import yaml
 
 from evaluator.errors import ConfigError
+from evaluator.schemas import schema_violation
 from evaluator.yamlfile import load_yaml, yaml_problem
 
 
@@ -38,102 +39,6 @@ def read_yaml(file: Path) -> Any:
         raise ConfigError(f"{file}: {yaml_problem(error)}") from None
 
 
-def _path(parts: Iterable[Any]) -> str:
-    text = ""
-    for part in parts:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
-    return text
-
-
-def _describe(schema: Mapping[str, Any], root: Mapping[str, Any]) -> str:
-    """What a (sub)schema allows, in words."""
-    if "$ref" in schema:
-        return _describe(root["$defs"][schema["$ref"].rsplit("/", 1)[1]], root)
-    for key in ("oneOf", "anyOf"):
-        if key in schema:
-            return "; or ".join(_describe(branch, root) if "enum" in branch else branch.get("description")
-                                or _describe(branch, root) for branch in schema[key])
-    if "const" in schema:
-        return repr(schema["const"])
-    if "enum" in schema:
-        return ", ".join(str(value) for value in schema["enum"])
-    kind = schema.get("type")
-    if kind in ("number", "integer"):
-        low = (f"> {schema['exclusiveMinimum']}" if "exclusiveMinimum" in schema else
-               f">= {schema['minimum']}" if "minimum" in schema else "")
-        high = f"<= {schema['maximum']}" if "maximum" in schema else ""
-        bounds = " and ".join(bound for bound in (low, high) if bound)
-        return f"{'an integer' if kind == 'integer' else 'a number'}{' ' + bounds if bounds else ''}"
-    if "description" in schema:
-        return schema["description"]
-    return {"string": "a string", "boolean": "true or false", "array": "a list", "object": "a mapping"}.get(
-        kind, "see `evaluate schema`")
-
-
-def _container(schema: Mapping[str, Any], value: Any, root: Mapping[str, Any]) -> bool:
-    """Whether a branch of a ``oneOf`` is a mapping or list schema and ``value`` is one."""
-    if "$ref" in schema:
-        return _container(root["$defs"][schema["$ref"].rsplit("/", 1)[1]], value, root)
-    return (schema.get("type") == "object" and isinstance(value, dict)) or (
-        schema.get("type") == "array" and isinstance(value, list))
-
-
-def _best(errors):
-    """The most relevant error by jsonschema's ranking (the shallowest first, an unknown key
-    before a missing one), without its descent into ``oneOf`` branches (see :func:`_deepest`)."""
-    from jsonschema.exceptions import by_relevance
-
-    return max(errors, key=by_relevance(strong=frozenset({"additionalProperties"})), default=None)
-
-
-def _deepest(error, root: Mapping[str, Any]):
-    """The error to report: inside a ``oneOf``, the best error of the mapping or list branch
-    that the value is (so a variant with a misspelt key is reported at that key)."""
-    while error.validator in ("oneOf", "anyOf"):
-        fitting = [i for i, branch in enumerate(error.validator_value) if _container(branch, error.instance, root)]
-        if len(fitting) != 1:
-            break
-        inner = _best(e for e in error.context if e.relative_schema_path[0] == fitting[0])
-        if inner is None:
-            break
-        error = inner
-    return error
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _schema_error_message(error, root: Mapping[str, Any]) -> tuple[list[Any], str, str]:
-    """(key path, what is wrong, what is allowed) of a jsonschema error."""
-    error = _deepest(error, root)
-    path, schema, value, kind = list(error.absolute_path), error.schema, error.instance, error.validator
-    if kind == "additionalProperties":
-        known = schema.get("properties", {})
-        unknown = sorted(key for key in value if key not in known)
-        return [*path, unknown[0]], "unknown key", ", ".join(sorted(known))
-    if kind == "required":
-        missing = [key for key in error.validator_value if key not in value]
-        return path, f"missing key {missing[0]!r}", ", ".join(sorted(schema.get("properties", {})))
-    if kind in ("minItems", "minProperties") and error.validator_value == 1:
-        return path, "must not be empty", schema.get("description") or _describe(schema.get("items", {}), root)
-    if kind == "uniqueItems":
-        return path, "has duplicate entries", "each value once"
-    if kind in ("minItems", "maxItems"):
-        bound = "at least" if kind == "minItems" else "at most"
-        return path, f"must have {bound} {error.validator_value} entries", _describe(schema, root)
-    return path, f"{_short(value)} is not allowed", _describe(schema, root)
-
-
 def validate(data: Any, schema: Mapping[str, Any], file: Path) -> None:
-    """ConfigError (one line) on the most relevant way ``data`` breaks ``schema``."""
-    from jsonschema import Draft202012Validator
-
-    if not isinstance(data, dict):
-        raise ConfigError(f"{file}: must be a mapping of campaign keys, got {type(data).__name__}; "
-                          f"allowed: {', '.join(sorted(schema['properties']))}")
-    error = _best(Draft202012Validator(schema).iter_errors(data))
-    if error is not None:
-        path, what, allowed = _schema_error_message(error, schema)
-        raise config_error(file, _path(path) or '(top level)', what, allowed)
+    """ConfigError (one line) on the most relevant way campaign ``data`` breaks ``schema``."""
+    schema_violation(data, schema, file, "campaign keys", ConfigError)

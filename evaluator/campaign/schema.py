@@ -13,18 +13,17 @@ The values it produces are the classes of :mod:`evaluator.campaign.values`.
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
-from evaluator.campaign.axes import AXES, POSITIVE, object_schema
+from evaluator.campaign.axes import AXES, object_schema
+from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.messages import read_yaml, validate
 from evaluator.campaign.parser import Parser
-from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.values import Execution, InitialOffset, Rates
 from evaluator.cosim.loop import RunLimits
 from evaluator.kpi import KpiSettings
-from evaluator.speed import PROFILE_TYPES, SpeedProfile
+from evaluator.schemas import POSITIVE, number, speed_profile_schema
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.+%-]*$"
 MAX_DURATION = 86400
@@ -33,10 +32,6 @@ EXECUTION_MODES = ("local", "dask")
 LIMIT_FIELDS = ("max_lateral_error", "max_heading_error", "desync_threshold")
 """Fields of :class:`RunLimits` a campaign sets under ``limits`` (``wall_time`` is
 ``execution.time_limit``)."""
-
-
-def _number(**bounds: float) -> dict[str, Any]:
-    return {"type": "number", **bounds}
 
 
 def _axis_properties() -> dict[str, Any]:
@@ -54,14 +49,7 @@ def campaign_schema() -> dict[str, Any]:
     defs = {
         "name": {"type": "string", "pattern": NAME_PATTERN,
                  "description": "a name: letters, digits and _ . + % - (starting with a letter or digit)"},
-        "speed_profile": {
-            "type": "object", "description": "a speed profile (evaluator.speed)", "required": ["type"],
-            "additionalProperties": False,
-            "properties": {f.name: ({"enum": list(PROFILE_TYPES)} if f.name == "type" else
-                                    {"type": "array", "items": {"type": "array", "minItems": 2, "maxItems": 2,
-                                                                "items": {"type": "number"}}}
-                                    if f.name == "points" else POSITIVE) for f in dataclasses.fields(SpeedProfile)},
-        },
+        "speed_profile": speed_profile_schema(),
         "case": {"type": "object", "description": "one value per axis; an omitted axis takes its first value",
                  "minProperties": 1, "additionalProperties": False, "properties": labels},
     }
@@ -87,14 +75,14 @@ def campaign_schema() -> dict[str, Any]:
             "include": {"type": "array", "items": {"$ref": "#/$defs/case"}, "default": []},
             "cases": {"type": "array", "description": "an explicit list of runs instead of the product",
                       "minItems": 1, "items": {"$ref": "#/$defs/case"}},
-            "duration": _number(exclusiveMinimum=0, maximum=MAX_DURATION, description="[s], overrides the scenarios'"),
+            "duration": number(exclusiveMinimum=0, maximum=MAX_DURATION, description="[s], overrides the scenarios'"),
             "evaluation_window": {"type": "array", "minItems": 2, "maxItems": 2,
-                                  "prefixItems": [_number(minimum=0), {"type": "number"}],
+                                  "prefixItems": [number(minimum=0), {"type": "number"}],
                                   "description": "KPI window [t_start, t_end] in s; t_end may be .inf"},
             "kpi": object_schema(KpiSettings, lambda f: {"type": "integer", "minimum": 1} if f.type == "int" else POSITIVE),
-            "rates": object_schema(Rates, lambda f: _number(exclusiveMinimum=0, maximum=1)),
-            "initial": object_schema(InitialOffset, lambda f: _number(minimum=-MAX_INITIAL_OFFSET, maximum=MAX_INITIAL_OFFSET)
-                                     if f.name == "lateral_offset" else _number(minimum=-1.5, maximum=1.5),
+            "rates": object_schema(Rates, lambda f: number(exclusiveMinimum=0, maximum=1)),
+            "initial": object_schema(InitialOffset, lambda f: number(minimum=-MAX_INITIAL_OFFSET, maximum=MAX_INITIAL_OFFSET)
+                                     if f.name == "lateral_offset" else number(minimum=-1.5, maximum=1.5),
                                      description="start off the path: lateral_offset [m] (left positive), heading_error [rad]"),
             "limits": object_schema(RunLimits, lambda f: POSITIVE, LIMIT_FIELDS),
             "traffic_aware": {"type": "boolean", "default": False},

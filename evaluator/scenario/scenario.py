@@ -30,7 +30,10 @@ from, background traffic and ``scenario.yaml``::
 Arc lengths in ``friction`` and ``lateral_offset`` are measured along the route's lanes from
 the start of the first lane; the reference path's ``s`` equals them unless a lateral offset
 lengthens or shortens the path (then friction zones are mapped onto the path's ``s``).
-Unknown keys are errors; every error is a :class:`ScenarioError` naming the file and the key.
+The file is validated against the JSON Schema of :func:`evaluator.scenario.schema.scenario_schema`
+(unknown keys, types and bounds), then by the checks below; every error is a
+:class:`ScenarioError` of one line naming the file and the key (``FILE: key.path: what is
+wrong; allowed: ...``).
 """
 
 from __future__ import annotations
@@ -53,24 +56,16 @@ from evaluator.road.friction import friction_law
 from evaluator.road.reference_path import LateralOffset, PolylinePath
 from evaluator.road.sumo_route import RouteGeometry, read_network, route_geometry, route_reference_path
 from evaluator.scenario.permissions import check_lane_permissions
+from evaluator.scenario.schema import SOURCE_KINDS, scenario_schema
+from evaluator.schemas import schema_violation
 from evaluator.speed import SpeedProfile, parse_speed_profile
 from evaluator.validation import MAX_FRICTION
 from evaluator.yamlfile import load_yaml, yaml_problem
 
 SCENARIO_FILE = "scenario.yaml"
-SOURCE_KINDS = {
-    "plain": ({"nodes", "edges"}, {"connections", "traffic_lights", "types"}),
-    "osm": ({"osm"}, {"types"}),
-    "opendrive": ({"opendrive"}, {"types"}),
-}
-"""Source kind -> (required files, optional files) under ``sources``."""
 RESERVED_SUMO_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "--seed", "--step-length", "-c",
                          "--configuration-file")
 """SUMO options the evaluator sets itself."""
-_TOP_KEYS = {"description", "network", "sources", "traffic", "ego", "end", "speed_profile", "friction",
-             "lateral_offset", "curvature_window", "sumo_options"}
-_REQUIRED_TOP_KEYS = {"description", "network", "ego", "end", "speed_profile"}
-
 
 SCENARIOS_ENV = "LATEVAL_SCENARIOS"
 """Environment variable: folders of user scenarios (each like ``sumo_nets/``), separated by
@@ -411,126 +406,75 @@ def _freeze(value: Any) -> Any:
     return value
 
 
-def _key(where: str, key: str) -> str:
-    """Where a key is: ``FILE: a.b.key`` (``where`` ends with a colon at the top level)."""
-    return f"{where} {key}" if where.endswith(":") else f"{where}.{key}"
-
-
-def _check_keys(spec: Any, where: str, allowed: set[str], required: set[str] = frozenset()) -> Mapping[str, Any]:
-    if not isinstance(spec, dict):
-        raise ScenarioError(f"{where} must be a mapping with keys {', '.join(sorted(allowed))}, got {spec!r}")
-    for key in spec:
-        if key not in allowed:
-            raise ScenarioError(f"{_key(where, str(key))}: unknown key; allowed: {', '.join(sorted(allowed))}")
-    for key in sorted(required):
-        if key not in spec:
-            raise ScenarioError(f"{where.rstrip(':')}: missing key {key!r}")
-    return spec
-
-
-def _number(value: Any, where: str, *, low: float = -math.inf, high: float = math.inf,
-            low_open: bool = False, allowed: str | None = None) -> float:
-    inside = not (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value))
-    if inside:
-        inside = (value > low if low_open else value >= low) and value <= high
-    if not inside:
-        raise ScenarioError(f"{where}: {value!r} is not allowed; {allowed or 'a finite number'} is")
+def _finite(value: Any, where: str, allowed: str) -> float:
+    """``value`` (schema-valid: a number) as a float; infinities are not allowed."""
+    if not math.isfinite(value):
+        raise ScenarioError(f"{where}: {value!r} is not allowed; allowed: {allowed}")
     return float(value)
 
 
-def _string(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise ScenarioError(f"{where}: must be a non-empty string, got {value!r}")
-    return value
-
-
-def _string_list(value: Any, where: str) -> tuple[str, ...]:
-    if not isinstance(value, list) or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool)
-                                              for v in value):
-        raise ScenarioError(f"{where}: must be a list of strings, got {value!r}")
-    return tuple(str(v) for v in value)
-
-
-def _existing_file(folder: Path, value: Any, where: str) -> Path:
-    path = folder / _string(value, where)
+def _existing_file(folder: Path, name: str, where: str) -> Path:
+    path = folder / name
     if not path.is_file():
         raise ScenarioError(f"{where}: file {path} not found")
     return path
 
 
-def _friction(value: float, where: str) -> float:
-    return _number(value, where, low=0.0, high=MAX_FRICTION, low_open=True, allowed=f"a number in (0, {MAX_FRICTION}]")
-
-
-def _parse_sources(spec: Any, folder: Path, where: str) -> Sources:
-    every_file = set().union(*(required | optional for required, optional in SOURCE_KINDS.values()))
-    spec = _check_keys(spec, where, every_file | {"netconvert_options"})
+def _parse_sources(spec: Mapping[str, Any], folder: Path, where: str) -> Sources:
     kinds = [kind for kind, (required, _) in SOURCE_KINDS.items() if required & set(spec)]
     if len(kinds) != 1:
         raise ScenarioError(f"{where}: give exactly one kind of source: nodes + edges (plain XML), osm or opendrive")
     required, optional = SOURCE_KINDS[kinds[0]]
-    _check_keys({k: v for k, v in spec.items() if k != "netconvert_options"}, where, required | optional, required)
+    for key in spec:
+        if key not in required | optional | {"netconvert_options"}:
+            raise ScenarioError(f"{where}.{key}: unknown key for {kinds[0]} sources; allowed: "
+                                f"{', '.join(sorted(required | optional | {'netconvert_options'}))}")
+    for key in sorted(required - set(spec)):
+        raise ScenarioError(f"{where}: missing key {key!r}")
     files = tuple((role, _existing_file(folder, spec[role], f"{where}.{role}"))
                   for role in sorted(required | optional) if role in spec)
-    options = _string_list(spec.get("netconvert_options", []), f"{where}.netconvert_options")
+    options = tuple(str(option) for option in spec.get("netconvert_options", ()))
     return Sources(kind=kinds[0], files=files, netconvert_options=options)
 
 
-def _parse_friction(spec: Any, where: str) -> tuple[float, tuple[FrictionZone, ...]]:
-    spec = _check_keys(spec, where, {"default", "zones"})
-    default = _friction(spec["default"], f"{where}.default") if "default" in spec else 1.0
-    zones_spec = spec.get("zones", [])
-    if not isinstance(zones_spec, list):
-        raise ScenarioError(f"{where}.zones: must be a list of zones, got {zones_spec!r}")
+def _parse_friction(spec: Mapping[str, Any], where: str) -> tuple[float, tuple[FrictionZone, ...]]:
     zones = []
-    for i, zone in enumerate(zones_spec):
+    for i, zone in enumerate(spec.get("zones", ())):
         here = f"{where}.zones[{i}]"
-        zone = _check_keys(zone, here, {"edge", "from", "to", "mu"}, {"mu"})
-        mu = _friction(zone["mu"], f"{here}.mu")
         if "edge" in zone:
             if "from" in zone or "to" in zone:
                 raise ScenarioError(f"{here}: give either 'edge' or 'from' and 'to', not both")
-            zones.append(FrictionZone(mu=mu, edge=_string(zone["edge"], f"{here}.edge")))
+            zones.append(FrictionZone(mu=float(zone["mu"]), edge=zone["edge"]))
         else:
             if "from" not in zone or "to" not in zone:
                 raise ScenarioError(f"{here}: needs 'edge' or both 'from' and 'to' [m]")
-            start = _number(zone["from"], f"{here}.from", low=0.0, allowed="a route arc length >= 0 m")
-            end = _number(zone["to"], f"{here}.to", low=start, low_open=True, allowed=f"an arc length > {start} m")
-            zones.append(FrictionZone(mu=mu, start=start, end=end))
-    return default, tuple(zones)
+            start = _finite(zone["from"], f"{here}.from", "a route arc length >= 0 m")
+            end = _finite(zone["to"], f"{here}.to", f"an arc length > {start} m")
+            if not end > start:
+                raise ScenarioError(f"{here}.to: {zone['to']!r} is not allowed; allowed: an arc length > {start} m")
+            zones.append(FrictionZone(mu=float(zone["mu"]), start=start, end=end))
+    return float(spec.get("default", 1.0)), tuple(zones)
 
 
-def _parse_end(spec: Any, where: str) -> EndCondition:
-    spec = _check_keys(spec, where, {"route_end", "duration"})
+def _parse_end(spec: Mapping[str, Any], where: str) -> EndCondition:
     route_end = spec.get("route_end", False)
-    if not isinstance(route_end, bool):
-        raise ScenarioError(f"{where}.route_end: must be true or false, got {route_end!r}")
-    duration = None
-    if "duration" in spec:
-        duration = _number(spec["duration"], f"{where}.duration", low=0.0, low_open=True, allowed="a time > 0 s")
+    duration = _finite(spec["duration"], f"{where}.duration", "a time > 0 s") if "duration" in spec else None
     if not route_end and duration is None:
         raise ScenarioError(f"{where}: give route_end: true, a duration [s] or both")
     return EndCondition(route_end=route_end, duration=duration)
 
 
-def _parse_lateral_offset(spec: Any, where: str) -> LateralOffset:
-    spec = _check_keys(spec, where, {"points"}, {"points"})
-    points = spec["points"]
-    if not isinstance(points, list) or not points:
-        raise ScenarioError(f"{where}.points: must be a non-empty list of [s, offset] pairs [m], got {points!r}")
-    parsed = []
-    for i, point in enumerate(points):
-        if not isinstance(point, list) or len(point) != 2:
-            raise ScenarioError(f"{where}.points[{i}]: must be a pair [s, offset] [m], got {point!r}")
-        parsed.append(tuple(_number(v, f"{where}.points[{i}]") for v in point))
+def _parse_lateral_offset(spec: Mapping[str, Any], where: str) -> LateralOffset:
+    points = tuple((_finite(s, f"{where}.points[{i}]", "a finite number"),
+                    _finite(d, f"{where}.points[{i}]", "a finite number")) for i, (s, d) in enumerate(spec["points"]))
     try:
-        return LateralOffset(points=tuple(parsed))
+        return LateralOffset(points=points)
     except ConfigError as error:
         raise ScenarioError(f"{where}: {error}") from None
 
 
-def _parse_sumo_options(spec: Any, where: str) -> tuple[str, ...]:
-    options = _string_list(spec, where)
+def _parse_sumo_options(spec: Sequence[Any], where: str) -> tuple[str, ...]:
+    options = tuple(str(option) for option in spec)
     for option in options:
         if option.split("=")[0] in RESERVED_SUMO_OPTIONS:
             raise ScenarioError(f"{where}: {option!r} is set by the evaluator; options not allowed here: "
@@ -566,33 +510,21 @@ def load_scenario(name_or_path: str | Path, root: Path | None = None, search: Se
         raise ScenarioError(f"{file}: {error}") from None
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(f"{file}: cannot be read: {error}") from None
+    schema_violation(data, scenario_schema(), file, "scenario keys", ScenarioError)
     where = str(file)
-    spec = _check_keys(data, f"{where}:", _TOP_KEYS, _REQUIRED_TOP_KEYS)
-    ego = _check_keys(spec["ego"], f"{where}: ego", {"route", "start_lane", "start_position"}, {"route"})
-    route = _string_list(ego["route"], f"{where}: ego.route")
-    if not route:
-        raise ScenarioError(f"{where}: ego.route: must list at least one edge")
+    spec, ego = data, data["ego"]
+    route = tuple(str(edge) for edge in ego["route"])
     start_lane = ego.get("start_lane", 0)
-    if isinstance(start_lane, bool) or not isinstance(start_lane, int) or start_lane < 0:
-        raise ScenarioError(f"{where}: ego.start_lane: {start_lane!r} is not allowed; a lane index >= 0 is")
-    start_position = _number(ego.get("start_position", 0.0), f"{where}: ego.start_position", low=0.0,
-                             allowed="a position >= 0 m")
-    friction_default, zones = 1.0, ()
-    if "friction" in spec:
-        friction_default, zones = _parse_friction(spec["friction"], f"{where}: friction")
-    curvature_window = None
-    if "curvature_window" in spec:
-        curvature_window = _number(spec["curvature_window"], f"{where}: curvature_window", low=1.0, high=200.0,
-                                   allowed="a window of 1 to 200 m")
+    start_position = _finite(ego.get("start_position", 0.0), f"{where}: ego.start_position", "a position >= 0 m")
+    friction_default, zones = _parse_friction(spec["friction"], f"{where}: friction") if "friction" in spec else (1.0, ())
+    curvature_window = float(spec["curvature_window"]) if "curvature_window" in spec else None
     traffic = spec.get("traffic", [])
-    if not isinstance(traffic, list):
-        raise ScenarioError(f"{where}: traffic: must be a list of SUMO route files, got {traffic!r}")
     speed_profile = _freeze(spec["speed_profile"])
     _parse_speed(speed_profile, file)
     return Scenario(
         name=folder.name, folder=folder, file=file,
-        description=" ".join(_string(spec["description"], f"{where}: description").split()),
-        net_file=folder / _string(spec["network"], f"{where}: network"),
+        description=" ".join(spec["description"].split()),
+        net_file=folder / spec["network"],
         sources=_parse_sources(spec["sources"], folder, f"{where}: sources") if "sources" in spec else None,
         route_files=tuple(_existing_file(folder, f, f"{where}: traffic[{i}]") for i, f in enumerate(traffic)),
         route=route, start_lane=start_lane, start_position=start_position,
