@@ -5,7 +5,7 @@ The campaign is a small paper comparison: the three controllers on the full lap 
 executions go through :func:`evaluator.campaign.runner.run_campaign` (``--jobs 1`` runs in
 this process, ``--jobs 2`` on a pool of two worker processes, their start-up
 included), each into a fresh output directory; the report is not built. Printed: the wall
-time of each, the throughput in runs per minute and the ratio (target, issue 5: at least 1.8
+time of each, the throughput in runs per minute and the ratio (target: at least 1.8
 on 2 cores). The two ``kpis.csv`` files are also compared without their timing columns.
 The ratio needs otherwise idle cores: the load average before each execution is printed.
 

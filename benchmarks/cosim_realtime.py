@@ -4,7 +4,7 @@ For each case the full loop (plant, actuator, sensors, controller, SUMO placemen
 read-back, logging) runs the scenario; the bare loop steps SUMO on the same network and
 traffic with the same seed and only places the ego along the reference path with
 ``moveToXY``. Printed: simulated time, wall time and real-time factor of both, and the ratio
-of their wall times. Targets (issue 4): ego-only at least 500x real time on one core; with
+of their wall times. Targets: ego-only at least 500x real time on one core; with
 about 100 vehicles at most 1.3x the bare loop's time.
 
 Run: ``.venv/bin/python benchmarks/cosim_realtime.py [--duration S] [--repeat N]``

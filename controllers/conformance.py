@@ -1,4 +1,4 @@
-"""Conformance checks every registered controller must pass (DESIGN habit 8).
+"""Conformance checks every registered controller must pass (docs/CONVENTIONS.md, "Conformance").
 
 Run by the test suite over every controller and by ``evaluate controllers --check`` for a
 user's plug-ins. Each check returns nothing and raises ConfigError naming the controller and

@@ -1,4 +1,4 @@
-"""The co-simulation with libsumo on the shipped scenarios (issue 4, "Must show")."""
+"""The co-simulation with libsumo on the shipped scenarios."""
 
 import dataclasses
 import math
@@ -171,7 +171,7 @@ def test_paper_controllers_on_paper_circuit_nominal_dry(record_property):
         label = controller + ("_ke1" if gains else "")
         errors[label] = (result.status, float(result.timeseries.lateral_error.abs().max()))
         record_property(f"{label}_max_abs_lateral_error_m", errors[label][1])
-        if controller in ("smc", "ii"):  # to the route's end within 5 cm: no lane departure (issue 11)
+        if controller in ("smc", "ii"):  # to the route's end within 5 cm: no lane departure
             assert result.timeseries.lane_departure.max() == 0.0, label
     assert errors["smc"][0] == "ok" and errors["smc"][1] < 0.10
     assert errors["ii"][0] == "ok" and errors["ii"][1] < 0.10

@@ -1,4 +1,4 @@
-"""Lane departure from the plant's pose and the route's lane borders (issue 11, item 2)."""
+"""Lane departure from the plant's pose and the route's lane borders."""
 
 import math
 
@@ -37,7 +37,7 @@ def poses(path, offset, step=1.0):
 
 def test_paper_circuit_within_5_cm_of_the_centre_never_departs_up_to_the_route_end():
     """SUMO's own mapping put the ego on the first lane at the end of the circuit and set
-    the flag there (issue 11); the lanes of the route do not."""
+    the flag there; the lanes of the route do not."""
     scenario = load_scenario("paper_circuit")
     flag = LaneDeparture(scenario.route_geometry(), scenario.lane_path(), SEDAN)
     path = scenario.lane_path()

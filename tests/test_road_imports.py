@@ -1,5 +1,5 @@
 """OSM imports that say what they dropped, lane permissions checked before any run, and the
-shipped OSM-style scenarios (issue 14 items 1, 2, 7; item 3's geometry on their corners)."""
+shipped OSM-style scenarios (with the geometry checks on their corners)."""
 
 import dataclasses
 import shutil

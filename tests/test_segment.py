@@ -1,4 +1,4 @@
-"""The compiled inner loop (evaluator.segment) against the same laws called from Python (issue 10)."""
+"""The compiled inner loop (evaluator.segment) against the same laws called from Python."""
 
 import dataclasses
 

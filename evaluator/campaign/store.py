@@ -1,4 +1,4 @@
-"""The output directory of a campaign (the contract of DESIGN.md).
+"""The output directory of a campaign (the output contract of docs/CONVENTIONS.md; files in docs/CAMPAIGN.md).
 
 ::
 

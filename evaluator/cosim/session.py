@@ -1,6 +1,6 @@
 """One libsumo simulation with an externally driven ego (the only module importing libsumo).
 
-Facts this relies on (shared/SUMO_NOTES.md, checked by tests/test_cosim.py): ``moveToXY``
+Facts this relies on (docs/SUMO.md, checked by tests/test_cosim.py): ``moveToXY``
 takes the front bumper and compass degrees; with the ego's full route and ``keepRoute=3`` it
 is mapped onto the route's lanes, junction internal lanes included, at its exact lateral
 position; the new pose is visible after ``simulationStep``; SUMO's speed of the ego is the

@@ -2,10 +2,10 @@
 
 A campaign is a *paper comparison* (:func:`is_paper_comparison`) when it runs the paper's three
 controllers (``smc``, ``ii``, ``pbc_pi``) with controller-model errors on ``Cf`` and on ``m``.
-Each claim of PAPER.md's Section VI list becomes a :class:`Claim` whose finding is a sentence
-built from the numbers, ending with whether the claim holds. The criteria that turn the paper's
-words into numbers ("roughly doubles", "almost unchanged", "without chattering") are the
-module constants below, stated in every sentence that uses them.
+Each claim of the paper's Section VI list (docs/TAGNE2015.md) becomes a :class:`Claim` whose
+finding is a sentence built from the numbers, ending with whether the claim holds. The
+criteria that turn the paper's words into numbers ("roughly doubles", "almost unchanged",
+"without chattering") are the module constants below, stated in every sentence that uses them.
 
 Per scenario, the runs are those at the reference condition for every axis but the model
 error (see :meth:`CampaignResults.at_reference`). A value is the worst over the seeds of a
@@ -393,7 +393,7 @@ CLAIMS = (
                "than that of SMC.", _ii_below_smc, True),
     _ClaimSpec("SMC degrades most", "SMC's maximum error grows most with the parameter errors.", _smc_grows_most, True),
 )
-"""The claims of PAPER.md Section VI, in its order."""
+"""The claims of the paper's Section VI (docs/TAGNE2015.md), in its order."""
 
 
 def _missing_errors(data: _Scenario) -> str:

@@ -1,6 +1,6 @@
 """The path frame: what every reference path offers and what it returns for a pose.
 
-Conventions (DESIGN.md): ``s`` arc length [m]; lateral error positive to the LEFT of the path;
+Conventions (docs/CONVENTIONS.md): ``s`` arc length [m]; lateral error positive to the LEFT of the path;
 curvature positive for a LEFT turn [1/m]; heading error = vehicle yaw minus path heading,
 wrapped to [-pi, pi) [rad].
 """

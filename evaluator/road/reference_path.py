@@ -2,7 +2,7 @@
 
 SUMO gives lanes as polylines and no curvature. The path keeps the polyline's positions,
 resampled every ~0.5 m along its true arc length, and derives a smooth heading and
-curvature from them (measured in ``shared/SUMO_NOTES.md`` and ``tests/test_reference_path.py``):
+curvature from them (measured in ``docs/SUMO.md`` and ``tests/test_reference_path.py``):
 
 1. the heading of every polyline segment, placed at the segment's midpoint (a chord of an arc
    has exactly the arc's tangent direction at its midpoint; a segment longer than its

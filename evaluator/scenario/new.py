@@ -1,4 +1,4 @@
-"""Adding a road: ``evaluate scenario new NAME`` (walkthrough in ``docs/ADD_ROAD.md``).
+"""Adding a road: ``evaluate scenario new NAME`` (walkthrough in the README, "Add your own road").
 
 The road comes as a SUMO network (used as given), as plain XML (nodes, edges, optionally
 connections), as an OpenStreetMap extract or as an OpenDRIVE file; netconvert builds the
