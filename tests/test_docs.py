@@ -44,13 +44,12 @@ def test_every_kpi_has_a_unit():
     assert all(kpi.unit.strip() for kpi in {**KPIS, **RUN_KPIS}.values())
 
 
-def test_every_gain_of_a_shipped_controller_has_a_unit_in_its_docstring():
+def test_every_gain_of_a_shipped_controller_has_a_unit_and_a_meaning():
     shipped = [name for name in controller_names() if gains_class(name).__module__.startswith("controllers.")]
     assert {"smc", "ii", "pbc_pi", "stanley"} <= set(shipped)
     for name in shipped:
-        cls = gains_class(name)
-        for field in dataclasses.fields(cls):
-            assert re.search(rf"\b{re.escape(field.name)}\s*\[[^\]]+\]", cls.__doc__ or ""), (name, field.name)
+        for field in dataclasses.fields(gains_class(name)):
+            assert field.metadata.get("unit", "").strip() and field.metadata.get("meaning", "").strip(), (name, field.name)
 
 
 REPO_PATH = re.compile(r"\b((?:docs|evaluator|controllers|tests|benchmarks|campaigns|sumo_nets)/[\w./*<>{}-]+)")
