@@ -2,7 +2,7 @@
 
 A 90 s ``paper_circuit`` run (``ii``, default rates) is simulated once; its series is then
 written ``--repeat`` times in each way, alternating, into a temporary folder, and the median
-wall time of each is printed with their ratio and the file sizes. Target (issue 10): at most
+wall time of each is printed with their ratio and the file sizes. Target: at most
 20 ms for the Parquet file of a 90 s run.
 
 Run: ``.venv/bin/python benchmarks/timeseries_write.py [--repeat N]``
