@@ -120,12 +120,17 @@ class EgoVehicle:
         self._p = pack_params(vehicle)
         self._actuator = np.array([actuator.time_constant, actuator.rate_max, actuator.angle_max])
         self._idm = np.array([IDMParams().min_gap, IDMParams().time_headway, IDMParams().exponent])
-        self._friction = (*friction.arrays, float(friction.default))
+        self._friction_zones = np.array(friction.arrays).reshape(3, -1)
+        self._friction_default = float(friction.default)
         self._diagnostic_names = tuple(controller.diagnostic_names)
         self.columns = BASE_COLUMNS + tuple(f"ctrl_{name}" for name in self._diagnostic_names)
         law = compiled_law(controller) if compiled else None
         self._law = law if isinstance(path, PolylinePath) else None
-        self._substeps: dict[float, int] = {}
+        self._steps: dict[float, tuple[int, int]] = {}
+        self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        if self._law is not None:
+            self._path = np.array(path.samples)
+            self._speed_table = np.array([speed.breakpoints, speed.speeds])
 
         self.x = np.zeros(5)
         self.state = np.zeros(seg.EGO_SIZE)
@@ -168,11 +173,32 @@ class EgoVehicle:
         """Whether the ticks run in one compiled call (a built-in controller on a sampled path)."""
         return self._law is not None
 
-    def _substeps_of(self, tick: float) -> int:
-        n = self._substeps.get(tick)
-        if n is None:
-            n = self._substeps[tick] = whole_ratio(tick, self.plant_dt, "integration interval / plant step")
-        return n
+    def _steps_of(self, tick: float) -> tuple[int, int]:
+        """Ticks per control step and plant steps per tick."""
+        steps = self._steps.get(tick)
+        if steps is None:
+            steps = self._steps[tick] = (whole_ratio(self.control_dt, tick, "controller step / SUMO step"),
+                                         whole_ratio(tick, self.plant_dt, "integration interval / plant step"))
+        return steps
+
+    def _settings(self, tick: float) -> tuple[np.ndarray, np.ndarray]:
+        """The packed settings of :func:`evaluator.segment.run_ticks` for ``tick`` [s]."""
+        settings = self._packed.get(tick)
+        if settings is None:
+            control_every, substeps = self._steps_of(tick)
+            path, speed, profile, sensors = self.path, self.speed, self.speed.profile, self.sensors
+            ints = np.zeros(seg.I_TRAFFIC_AWARE + 1, dtype=np.int64)
+            ints[[seg.I_CONTROL_EVERY, seg.I_SUBSTEPS, seg.I_MODEL, seg.I_WINDOW, seg.I_MODE, seg.I_DELAY, seg.I_LAW,
+                  seg.I_KIND, seg.I_TRAFFIC_AWARE]] = (control_every, substeps, self.model, path.walk_window,
+                                                       sensors.mode_code, sensors.delay_steps, self._law, speed.kind,
+                                                       self.traffic_aware)
+            floats = np.zeros(seg.F_SIZE)
+            floats[:seg.F_IDM] = (tick, self.control_dt, self.plant_dt, path.spacing, 1.0 / path.spacing,
+                                  self._friction_default, speed.constant, profile.max_acceleration,
+                                  profile.max_deceleration, *self._actuator)
+            floats[seg.F_IDM:] = self._idm
+            settings = self._packed[tick] = (ints, floats)
+        return settings
 
     def _grow_log(self) -> None:
         rows = len(self.log)
@@ -183,12 +209,10 @@ class EgoVehicle:
                   limits: Limits = Limits(), sync: SyncState = SyncState()) -> TickResult:
         """Run ticks ``k0 .. k0 + n - 1`` of ``tick`` [s] (a control step every
         ``control_dt``); ``last_tick`` is the tick at which the duration is reached."""
-        control_every = whole_ratio(self.control_dt, tick, "controller step / SUMO step")
-        substeps = self._substeps_of(tick)
+        control_every, substeps = self._steps_of(tick)
         while True:
             if self._law is not None:
-                code, k = self._run_compiled(k0, n, control_every, -1 if last_tick is None else last_tick, tick,
-                                             substeps, limits, sync)
+                code, k = self._run_compiled(k0, n, -1 if last_tick is None else last_tick, tick, limits, sync)
                 result = TickResult(code, k)
             else:
                 result = self._run_python(k0, n, control_every, last_tick, tick, substeps, limits, sync)
@@ -203,19 +227,15 @@ class EgoVehicle:
         self.rows = max(self.rows, last_control + 1)
         return result
 
-    def _run_compiled(self, k0, n, control_every, last_tick, tick, substeps, limits, sync):
-        path, speed, profile = self.path, self.speed, self.speed.profile
+    def _run_compiled(self, k0: int, n: int, last_tick: int, tick: float, limits: Limits, sync: SyncState):
+        ints, floats = self._settings(tick)
         controller = self.controller
-        return seg.run_ticks(
-            k0, n, control_every, last_tick, tick, self.control_dt, substeps, self.plant_dt, self.x, self.state,
-            self.model, self._p, self._actuator, *path.samples, path.spacing, path.walk_window,
-            1.0 / path.spacing, *self._friction, self.sensors.mode_code, self.sensors.delay_steps,
-            self.sensors.noise_vector, self._draws, *self._kalman, self._law, controller.law_gains,
-            controller.law_model, controller.law_state, self._diag, speed.kind, speed.breakpoints, speed.speeds,
-            speed.constant, profile.max_acceleration, profile.max_deceleration, self.traffic_aware,
-            sync.gap_leader, sync.leader_speed, self._idm, sync.collision, sync.on_lane, sync.sumo_residual,
-            np.array([limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold]), limits.end_s,
-            self.log)
+        values = np.array([sync.gap_leader, sync.leader_speed, sync.collision, sync.on_lane, sync.sumo_residual,
+                           limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s])
+        return seg.run_ticks(k0, n, last_tick, ints, floats, values, self.x, self.state, self._p, self._path,
+                             self._friction_zones, self._speed_table, self.sensors.noise_vector, self._draws,
+                             *self._kalman, controller.law_gains, controller.law_model, controller.law_state,
+                             self._diag, self.log)
 
     def _run_python(self, k0, n, control_every, last_tick, tick, substeps, limits, sync) -> TickResult:
         """The loop of :func:`evaluator.segment.run_ticks` with the controller called from Python."""

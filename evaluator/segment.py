@@ -162,24 +162,38 @@ def advance_tick(t: float, tick: float, substeps: int, plant_dt: float, plant: n
     return math.isfinite(delta)
 
 
+# Packed settings of run_ticks (fixed for a run; see EgoVehicle._settings).
+(I_CONTROL_EVERY, I_SUBSTEPS, I_MODEL, I_WINDOW, I_MODE, I_DELAY, I_LAW, I_KIND, I_TRAFFIC_AWARE) = range(9)
+(F_TICK, F_CONTROL_DT, F_PLANT_DT, F_SPACING, F_PER_METRE, F_FRICTION_DEFAULT, F_CONSTANT, F_MAX_ACCELERATION,
+ F_MAX_DECELERATION, F_TIME_CONSTANT, F_RATE_MAX, F_ANGLE_MAX, F_IDM) = range(13)
+F_SIZE = F_IDM + 3
+# What the last SUMO sync said and the limits (run_ticks' ``sync``).
+(S_GAP_LEADER, S_LEADER_SPEED, S_COLLISION, S_ON_LANE, S_SUMO_RESIDUAL, S_MAX_LATERAL_ERROR, S_MAX_HEADING_ERROR,
+ S_DESYNC_THRESHOLD, S_END_S) = range(9)
+S_SIZE = 9
+
+
 @njit(cache=True)
-def run_ticks(k0: int, n: int, control_every: int, last_tick: int, tick: float, control_dt: float,
-              substeps: int, plant_dt: float, plant: np.ndarray, ego: np.ndarray, model: int, p: np.ndarray,
-              actuator: np.ndarray, xs: np.ndarray, ys: np.ndarray, cs: np.ndarray, sn: np.ndarray,
-              kappa: np.ndarray, spacing: float, window: int, per_metre: float,
-              friction_starts: np.ndarray, friction_ends: np.ndarray, friction_mu: np.ndarray,
-              friction_default: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray,
-              kalman: np.ndarray, kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray,
-              law: int, gains: np.ndarray, law_model: np.ndarray, law_state: np.ndarray, diag: np.ndarray,
-              kind: int, breakpoints: np.ndarray, speeds: np.ndarray, constant: float, max_acceleration: float,
-              max_deceleration: float, traffic_aware: bool, gap_leader: float, leader_speed: float,
-              idm: np.ndarray, collision: bool, on_lane: bool, sumo_residual: float, limits: np.ndarray,
-              end_s: float, log: np.ndarray) -> tuple[int, int]:
-    """Ticks ``k0 .. k0 + n - 1`` with the built-in law ``law`` (:func:`controllers.compiled.control_law`);
-    returns (what ended them, the tick it happened at or ``k0 + n``). ``last_tick`` is the
-    tick of the duration (-1: none); ``limits = (max_lateral_error, max_heading_error,
-    desync_threshold)``; LOG_FULL asks the caller for a longer log and the same call again."""
+def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndarray, sync: np.ndarray,
+              plant: np.ndarray, ego: np.ndarray, p: np.ndarray, path: np.ndarray, friction: np.ndarray,
+              speed: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray, kalman_x: np.ndarray,
+              kalman_p: np.ndarray, kalman_started: np.ndarray, gains: np.ndarray, law_model: np.ndarray,
+              law_state: np.ndarray, diag: np.ndarray, log: np.ndarray) -> tuple[int, int]:
+    """Ticks ``k0 .. k0 + n - 1`` with the built-in law ``ints[I_LAW]``
+    (:func:`controllers.compiled.control_law`); returns (what ended them, the tick it happened
+    at or ``k0 + n``). ``last_tick`` is the tick of the duration (-1: none). ``ints`` and
+    ``floats`` are the run's settings (indices I_* and F_*), ``sync`` what the last SUMO sync
+    said and the limits (S_*); ``path`` holds the samples ``(x, y, cos, sin, curvature)`` by
+    row, ``friction`` the zones ``(starts, ends, mu)``, ``speed`` the follower's breakpoints
+    and speeds. LOG_FULL asks the caller for a longer log and the same call again (the
+    arguments are one packed set because each costs time at every call from Python)."""
+    control_every, substeps, model, window = ints[I_CONTROL_EVERY], ints[I_SUBSTEPS], ints[I_MODEL], ints[I_WINDOW]
+    mode, delay, law, kind, traffic_aware = ints[I_MODE], ints[I_DELAY], ints[I_LAW], ints[I_KIND], ints[I_TRAFFIC_AWARE] != 0
+    tick, control_dt, plant_dt = floats[F_TICK], floats[F_CONTROL_DT], floats[F_PLANT_DT]
+    spacing, per_metre = floats[F_SPACING], floats[F_PER_METRE]
+    xs, ys, cs, sn, kappa = path[0], path[1], path[2], path[3], path[4]
     last = len(xs) - 1
+    collision, on_lane = sync[S_COLLISION] != 0.0, sync[S_ON_LANE] != 0.0
     for k in range(k0, k0 + n):
         t = k * tick
         if k % control_every == 0:
@@ -189,7 +203,7 @@ def run_ticks(k0: int, n: int, control_every: int, last_tick: int, tick: float, 
             s, e, psi_e, _, rho = project_on_samples(xs, ys, cs, sn, kappa, spacing, window,
                                                      start_sample(ego[E_S], per_metre, last),
                                                      plant[X], plant[Y], plant[PSI])
-            mu = friction_law(friction_starts, friction_ends, friction_mu, friction_default, s)
+            mu = friction_law(friction[0], friction[1], friction[2], floats[F_FRICTION_DEFAULT], s)
             observe(j, t, plant, ego, s, e, psi_e, rho, mu, mode, delay, noise, draws, kalman, kalman_x, kalman_p,
                     kalman_started, log)
             row = log[j]
@@ -202,13 +216,15 @@ def run_ticks(k0: int, n: int, control_every: int, last_tick: int, tick: float, 
             command(j, steer, ego, log)
             if not math.isfinite(steer):
                 return BAD_STEER, k
-            code = check(j, log, collision, on_lane, sumo_residual, limits[0], limits[1], limits[2], end_s)
+            code = check(j, log, collision, on_lane, sync[S_SUMO_RESIDUAL], sync[S_MAX_LATERAL_ERROR],
+                         sync[S_MAX_HEADING_ERROR], sync[S_DESYNC_THRESHOLD], sync[S_END_S])
             if code != CONTINUE:
                 return code, k
         if last_tick >= 0 and k >= last_tick:
             return DURATION, k
-        if not advance_tick(t, tick, substeps, plant_dt, plant, ego, model, p, actuator[0], actuator[1],
-                            actuator[2], kind, breakpoints, speeds, constant, max_acceleration, max_deceleration,
-                            traffic_aware, gap_leader, leader_speed, idm):
+        if not advance_tick(t, tick, substeps, plant_dt, plant, ego, model, p, floats[F_TIME_CONSTANT],
+                            floats[F_RATE_MAX], floats[F_ANGLE_MAX], kind, speed[0], speed[1], floats[F_CONSTANT],
+                            floats[F_MAX_ACCELERATION], floats[F_MAX_DECELERATION], traffic_aware,
+                            sync[S_GAP_LEADER], sync[S_LEADER_SPEED], floats[F_IDM:F_IDM + 3]):
             return DIVERGED, k
     return CONTINUE, k0 + n
