@@ -123,7 +123,11 @@ def follower_acceleration(kind: int, xs: np.ndarray, vs: np.ndarray, speed: floa
     return min(max((wanted - vx) / dt, -max_deceleration), max_acceleration)
 
 
+@njit(cache=True)
 def _reachable(v: np.ndarray, ds: float, acc: float, dec: float) -> np.ndarray:
+    """``v`` [m/s] on a grid of ``ds`` [m] limited so that each speed can be reached from its
+    neighbours with deceleration ``dec`` and acceleration ``acc`` [m/s^2] (compiled: one pass
+    per run over thousands of grid points)."""
     v = v.copy()
     for i in range(len(v) - 2, -1, -1):
         v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * dec * ds))
