@@ -9,8 +9,10 @@ machine load; the load average is printed with the figures. Figures:
   ``evaluate run`` process, ``(sim(90 s run) - sim(10 s run)) / (wall(90 s) - wall(10 s))``,
   per built-in controller and for a plain-Python plug-in (``tests/plugins/proportional_plugin.py``);
   the same from the processes' CPU time, which the other users of the machine disturb less.
-- ``traffic``: highway_curves (about 100 vehicles) for 60 s: one process times the
-  evaluator's run and SUMO alone on the same network, traffic, step and seed without the ego.
+- ``traffic``: highway_curves (about 100 vehicles) for 60 s, ``ii`` with ideal sensing,
+  traffic-aware (with the paper's sensing the ego meets the traffic before 60 s): one process
+  times the evaluator's run and SUMO alone on the same network, traffic, step and seed
+  without the ego.
 - ``fixed``: the cost of a run that does not depend on its length, after a first run in the
   same process: ``T(1 s) - (T(11 s) - T(1 s)) / 10`` with T the run, its KPIs and the writing
   of its time series (medians of 3).
@@ -105,7 +107,7 @@ from evaluator.vehicle.params import vehicle_preset
 vehicle = vehicle_preset("rajamani_sedan")
 scenario = load_scenario("highway_curves")
 def config(duration):
-    return RunConfig(scenario=scenario, controller="smc", vehicle=vehicle, sensing="estimated",
+    return RunConfig(scenario=scenario, controller="ii", vehicle=vehicle, traffic_aware=True,
                      controller_model=ControllerModel(vehicle, 1.0), duration=duration)
 step = config(1.0).sumo_dt
 def evaluator_run(duration):

@@ -1,4 +1,5 @@
-"""The time series of one run: columns appended per controller step, then a DataFrame.
+"""The time series of one run: one row per controller step (logged into an array by
+:mod:`evaluator.segment`), then a DataFrame.
 
 Column names are a contract (README, "Time-series columns"): ``BASE_COLUMNS`` for every run,
 then ``ctrl_<name>`` for each controller diagnostic, then the columns the co-simulation adds.
@@ -26,23 +27,6 @@ BASE_COLUMNS = (
 lateral_error_rate [m/s]; heading_error [rad]; curvature_ref [1/m]; yaw_rate_ref = vx
 curvature_ref [rad/s]; steer_cmd, steer [rad] (command, road-wheel angle); mu [-];
 meas_* what the controller was given; controller_time [s] (wall time of the call)."""
-
-
-class TrajectoryRecorder:
-    """Collects rows (mappings from column name to float); every row has all ``columns``."""
-
-    def __init__(self, columns: tuple[str, ...]) -> None:
-        self.columns = columns
-        self._rows: list[dict[str, float]] = []
-
-    def append(self, row: dict[str, float]) -> None:
-        self._rows.append(row)
-
-    def __len__(self) -> int:
-        return len(self._rows)
-
-    def to_frame(self) -> pd.DataFrame:
-        return pd.DataFrame.from_records(self._rows, columns=list(self.columns))
 
 
 TIMESERIES_SCHEMA_VERSION = 2
