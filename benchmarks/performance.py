@@ -1,4 +1,4 @@
-"""Performance of runs and commands (issue 10), before (a git revision) and after (this tree).
+"""Performance of runs and commands, before (a git revision) and after (this tree).
 
 Every figure is measured for both trees in the same invocation, alternating, each tree in
 its own processes (two versions of the package cannot share one), so both see the same
