@@ -45,6 +45,8 @@ DESYNC_THRESHOLD = 0.1
 """Distance [m] between SUMO's ego front bumper and the plant's that ends a run with ``desync``."""
 WALL_TIME = 600.0
 """Wall-clock limit of one run [s] (status ``timeout``)."""
+MAX_RUNS = 5000
+"""Most runs a campaign may expand to unless its ``max_runs`` key is raised (a size guard)."""
 
 # ---------------------------------------------------------------- SUMO-free runs
 STANDALONE_SPEED = 20.0

@@ -269,6 +269,16 @@ def test_validate_counts_the_runs(tmp_path, capsys):
     assert "is valid: 29 runs" in capsys.readouterr().out
 
 
+def test_a_campaign_beyond_max_runs_is_refused_with_its_count(tmp_path, capsys):
+    file = write(tmp_path, SWEEP + "max_runs: 28\n")
+    assert evaluate("validate", file) == 2  # 29 runs after the rules
+    assert f"{file}: max_runs: the campaign expands to 29 runs, more than max_runs 28;" in capsys.readouterr().err
+    product = write(tmp_path, GOOD.replace("[smc]", "[smc, ii, pbc_pi]") + "seeds: [0, 1, 2, 3]\nmax_runs: 11\n", "p.yaml")
+    assert evaluate("validate", product) == 2  # 3 x 4, refused before expanding
+    assert "expands to up to 12 runs, more than max_runs 11;" in capsys.readouterr().err
+    assert evaluate("validate", write(tmp_path, SWEEP + "max_runs: 29\n")) == 0
+
+
 # ------------------------------------------------------------------ running
 
 

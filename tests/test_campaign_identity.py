@@ -1,10 +1,13 @@
 """A run's identity follows the scenario files it reads, so resume never reuses stale runs."""
 
 import shutil
+from pathlib import Path
 
 from evaluator.campaign.expand import expand
 from evaluator.campaign.schema import load_campaign
 from evaluator.scenario.scenario import catalogue_root
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_ids(campaign_file):
@@ -39,3 +42,23 @@ def test_a_plant_variant_can_replace_the_tyre_shape(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(campaign.read_text().replace("C: 1.9", "C: 2.5"))
     assert main(["validate", str(bad)]) == 2
+
+
+def test_the_identity_text_is_the_canonical_json_of_the_resolved_run():
+    """The run id's text, composed part by part, against the identity built in one piece."""
+    import dataclasses
+    import hashlib
+
+    from evaluator.campaign.axes import CASE_KEYS
+    from evaluator.campaign.expand import IDENTITY_VERSION, RUN_ID_LENGTH, canonical_json
+
+    for spec in expand(load_campaign(ROOT / "campaigns" / "friction_speed.yaml"))[::37]:
+        case = {axis: dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+                for axis, value in ((axis, getattr(spec.case, axis)) for axis in CASE_KEYS)}
+        case["scenario"] = {"name": spec.case.scenario.name, "digest": spec.case.scenario.digest}
+        settings = dataclasses.asdict(spec.settings)
+        del settings["plugins"], settings["limits"]["wall_time"]
+        whole = canonical_json({"identity_version": IDENTITY_VERSION, "case": case,
+                                "controller_mu": spec.controller_mu, "settings": settings})
+        assert spec.identity_text() == whole
+        assert spec.run_id == hashlib.sha256(whole.encode()).hexdigest()[:RUN_ID_LENGTH]

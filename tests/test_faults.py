@@ -112,10 +112,11 @@ def workers(parent: int) -> list[int]:
     return [pid for pid in live if servers and int(_stat(pid)[1]) in servers]
 
 
-def start(file: Path, out: Path, *options) -> subprocess.Popen:
+def start(file: Path, out: Path, *options, umask: int = 0o022) -> subprocess.Popen:
     log = open(out.with_suffix(".log"), "w")
     return subprocess.Popen([sys.executable, "-m", "evaluator.cli", str(file), "--out", str(out), "--no-report",
-                             *options], start_new_session=True, stdout=subprocess.DEVNULL, stderr=log)
+                             *options], start_new_session=True, stdout=subprocess.DEVNULL, stderr=log,
+                            preexec_fn=lambda: os.umask(umask))
 
 
 def wait_until(condition, timeout: float, what: str) -> None:
@@ -176,9 +177,9 @@ def test_fail_fast_stops_at_the_first_error(tmp_path, capsys):
 # ------------------------------------------------------------------ signals, kills, the lock
 
 
-def test_sigterm_stops_with_one_line_and_leaves_no_process(tmp_path):
+def test_sigterm_stops_with_one_line_and_leaves_no_process_and_files_follow_the_umask(tmp_path):
     file, out = write(tmp_path, STEADY), tmp_path / "out"
-    process = start(file, out, "--jobs", "2")
+    process = start(file, out, "--jobs", "2", umask=0o027)
     wait_until(lambda: records(out) >= 1, 60, "a first record")
     os.kill(process.pid, signal.SIGTERM)
     assert process.wait(timeout=20) == ExitCode.SIGTERM
@@ -187,6 +188,9 @@ def test_sigterm_stops_with_one_line_and_leaves_no_process(tmp_path):
     assert log == [f"interrupted: {recorded} of 6 runs recorded; run the same command again to resume"]
     assert len(pd.read_csv(out / KPIS_FILE)) == recorded
     assert gone(process.pid, 5.0)
+    written = [out / MANIFEST_FILE, out / KPIS_FILE, out / "campaign.yaml", *(out / RUNS_DIR).iterdir(),
+               *(out / "timeseries").iterdir()]
+    assert {oct(path.stat().st_mode & 0o777) for path in written} == {oct(0o640)}
 
 
 def test_parent_sigkill_leaves_no_process_and_a_second_campaign_on_a_busy_folder_exits_2(tmp_path, capsys):

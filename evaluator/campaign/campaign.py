@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from evaluator import defaults
 from evaluator.campaign.axes import Axes, Case
 from evaluator.campaign.values import Execution, RunSettings, axis_label
 
@@ -39,6 +40,7 @@ class Campaign:
     cases : the explicit list of cases that replaces the product, or None.
     settings : what every run shares.
     execution : where and how the runs execute (not part of any run's identity).
+    max_runs : most runs the expansion may give (``max_runs``; not part of any run's identity).
     """
 
     name: str
@@ -51,3 +53,4 @@ class Campaign:
     cases: tuple[Case, ...] | None
     settings: RunSettings
     execution: Execution
+    max_runs: int = defaults.MAX_RUNS

@@ -18,6 +18,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -39,6 +40,47 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
+def _value_data(value: Any) -> Any:
+    """An axis value in the identity: a dataclass as its fields, anything else as it is."""
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+
+
+def _scenario_data(ref: Any) -> dict[str, str]:
+    """The scenario in the identity: its name and the digest of its files (not its path)."""
+    return {"name": ref.name, "digest": ref.digest}
+
+
+_CASE_PARTS = tuple((axis, f"{json.dumps(axis)}:", _scenario_data if axis == "scenario" else _value_data)
+                    for axis in sorted(CASE_KEYS))
+"""(axis, its key in the canonical text, how its value enters the identity), in key order."""
+
+
+def _settings_data(settings: RunSettings) -> dict[str, Any]:
+    """The shared settings in the identity: all but ``plugins`` and ``limits.wall_time``."""
+    data = dataclasses.asdict(settings)
+    del data["plugins"], data["limits"]["wall_time"]
+    return data
+
+
+_PARTS: dict[int, tuple[Any, str]] = {}
+"""Canonical text of identity parts by object id; each entry holds its object, so the id
+cannot be reused while the entry lives."""
+_PARTS_KEPT = 100_000
+"""Entries kept before the cache starts over."""
+
+
+def _canonical_part(value: Any, data) -> str:
+    """``canonical_json(data(value))``, computed once per object ``value``."""
+    entry = _PARTS.get(id(value))
+    if entry is not None and entry[0] is value:
+        return entry[1]
+    if len(_PARTS) >= _PARTS_KEPT:
+        _PARTS.clear()
+    text = canonical_json(data(value))
+    _PARTS[id(value)] = (value, text)
+    return text
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One run of a campaign, fully resolved.
@@ -58,20 +100,24 @@ class RunSpec:
     settings: RunSettings
 
     def identity(self) -> dict[str, Any]:
-        """Everything that determines the run's result, as JSON-ready data."""
-        case = {axis: getattr(self.case, axis) for axis in CASE_KEYS}
-        case["scenario"] = {"name": self.case.scenario.name, "digest": self.case.scenario.digest}
-        settings = dataclasses.asdict(self.settings)
-        del settings["plugins"], settings["limits"]["wall_time"]
-        data = {"case": {axis: dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
-                         for axis, value in case.items()},
-                "controller_mu": self.controller_mu, "settings": settings}
-        return {"identity_version": IDENTITY_VERSION, **json.loads(canonical_json(data))}
+        """Everything that determines the run's result, as JSON-ready data: the case (every
+        axis value as a dict, the scenario by name and file digest), the controller's mu and
+        the shared settings without ``plugins`` and ``limits.wall_time``."""
+        return json.loads(self.identity_text())
+
+    def identity_text(self) -> str:
+        """The canonical JSON of :meth:`identity` (what the run id hashes), composed from the
+        canonical text of each part; the text of an axis value or of the settings is computed
+        once per object (a product shares them among its runs), which keeps a 100,000-run
+        expansion to seconds."""
+        case = ",".join([key + _canonical_part(getattr(self.case, axis), data) for axis, key, data in _CASE_PARTS])
+        return (f'{{"case":{{{case}}},"controller_mu":{canonical_json(self.controller_mu)},'
+                f'"identity_version":{IDENTITY_VERSION},"settings":{_canonical_part(self.settings, _settings_data)}}}')
 
     @cached_property
     def run_id(self) -> str:
         """First :data:`RUN_ID_LENGTH` hex digits of SHA-256 of the canonical identity."""
-        return hashlib.sha256(canonical_json(self.identity()).encode()).hexdigest()[:RUN_ID_LENGTH]
+        return hashlib.sha256(self.identity_text().encode()).hexdigest()[:RUN_ID_LENGTH]
 
     def axes(self) -> dict[str, Any]:
         """The axis columns of ``kpis.csv`` (:data:`~evaluator.campaign.axes.AXIS_COLUMNS`):
@@ -83,7 +129,7 @@ class RunSpec:
 def run_spec(case: Case, campaign: Campaign) -> RunSpec:
     """The run of ``case`` with the campaign's shared settings."""
     known = case.mu_known and case.friction.mu is not None
-    return RunSpec(case=dataclasses.replace(case, mu_known=known),
+    return RunSpec(case=case if case.mu_known == known else dataclasses.replace(case, mu_known=known),
                    controller_mu=case.friction.mu if known else campaign.assumed_mu, settings=campaign.settings)
 
 
@@ -93,7 +139,11 @@ def _product(campaign: Campaign) -> list[Case]:
 
 
 def expand(campaign: Campaign) -> tuple[RunSpec, ...]:
-    """The runs of ``campaign`` in expansion order, each once; ConfigError when none is left."""
+    """The runs of ``campaign`` in expansion order, each once; ConfigError when none is left
+    or when there are more than ``campaign.max_runs`` (then before expanding a product that
+    no exclude rule can shrink)."""
+    if campaign.cases is None and not campaign.exclude:
+        _check_size(math.prod(len(getattr(campaign.axes, axis)) for axis in EXPANSION_ORDER), campaign, "up to ")
     base = list(campaign.cases) if campaign.cases is not None else _product(campaign)
     # Rules see the resolved case (mu_known is False wherever the scenario's own friction applies).
     kept = [spec for spec in (run_spec(case, campaign) for case in base)
@@ -104,7 +154,16 @@ def expand(campaign: Campaign) -> tuple[RunSpec, ...]:
     if not runs:
         raise ConfigError(f"{campaign.file}: exclude: the rules exclude every run; allowed: rules that leave at "
                           f"least one run (or include cases)")
+    _check_size(len(runs), campaign, "")
     return tuple(runs.values())
+
+
+def _check_size(count: int, campaign: Campaign, bound: str) -> None:
+    """ConfigError naming the count when ``count`` runs exceed the campaign's ``max_runs``."""
+    if count > campaign.max_runs:
+        raise ConfigError(f"{campaign.file}: max_runs: the campaign expands to {bound}{count} runs, more than "
+                          f"max_runs {campaign.max_runs}; allowed: at most max_runs runs (set max_runs: {count} "
+                          f"to run them)")
 
 
 def campaign_hash(specs: tuple[RunSpec, ...]) -> str:

@@ -66,7 +66,7 @@ class Parser:
             include=tuple(self.case(case, f"include[{i}]", axes) for i, case in enumerate(self.value("include"))),
             cases=tuple(self.case(case, f"cases[{i}]", axes) for i, case in enumerate(self.data["cases"]))
             if "cases" in self.data else None,
-            settings=self.settings(axes, execution), execution=execution,
+            settings=self.settings(axes, execution), execution=execution, max_runs=int(self.value("max_runs")),
         )
 
     def settings(self, axes: Axes, execution: Execution) -> RunSettings:

@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from evaluator import defaults
 from evaluator.campaign.axes import AXES, object_schema
 from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.messages import read_yaml, validate
@@ -86,6 +87,8 @@ def campaign_schema() -> dict[str, Any]:
                                      description="start off the path: lateral_offset [m] (left positive), heading_error [rad]"),
             "limits": object_schema(RunLimits, lambda f: POSITIVE, LIMIT_FIELDS),
             "traffic_aware": {"type": "boolean", "default": False},
+            "max_runs": {"type": "integer", "minimum": 1, "default": defaults.MAX_RUNS,
+                         "description": "most runs the campaign may expand to (a size guard; raise it for a bigger one)"},
             "execution": object_schema(Execution, lambda f: _EXECUTION[f.name]),
         },
     }
