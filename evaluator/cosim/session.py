@@ -39,8 +39,7 @@ BODY_RANGE = 50.0  # vehicles whose front bumper is this close to the ego's are 
 class EgoObservation(NamedTuple):
     """What SUMO reports of the ego after a step.
 
-    x, y front bumper [m]; speed [m/s]; lane_id ('' when off the road);
-    lane_offset lateral position in the lane [m]; lane_width [m]; gap_leader, gap_follower
+    x, y front bumper [m]; speed [m/s]; lane_id ('' when off the road); gap_leader, gap_follower
     bumper-to-bumper gaps [m] (nan: none within NEIGHBOUR_RANGE), the leader's the distance
     between the bodies when it is within BODY_RANGE; leader_speed [m/s]; collision True if
     the ego's body overlaps another's or SUMO registered a collision involving the ego in the
@@ -51,8 +50,6 @@ class EgoObservation(NamedTuple):
     y: float
     speed: float
     lane_id: str
-    lane_offset: float
-    lane_width: float
     gap_leader: float
     leader_speed: float
     gap_follower: float
@@ -79,7 +76,6 @@ class SumoSession:
         self._sumo = None
         self._cg_to_front = 0.0
         self._ego_min_gap = 0.0
-        self._lane_widths: dict[str, float] = {}
         self._ego_size = (0.0, 0.0)
         self._ego_body: Body | None = None
 
@@ -150,6 +146,9 @@ class SumoSession:
         vehicle = sumo.vehicle
         x, y = vehicle.getPosition(EGO_ID)
         lane_id = vehicle.getLaneID(EGO_ID)
+        if vehicle.getIDCount() == 1:  # the ego alone: no neighbours to look for (ego-only runs)
+            return EgoObservation(x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=math.nan,
+                                  leader_speed=math.nan, gap_follower=math.nan, collision=False, collision_with="")
         # SUMO's leader and follower distances leave out the rear vehicle's minGap.
         leader = vehicle.getLeader(EGO_ID, NEIGHBOUR_RANGE)
         if leader:
@@ -165,13 +164,8 @@ class SumoSession:
             partners = sorted(name for name, body in bodies.items() if overlap(self._ego_body, body)) + partners
             if leader and leader[0] in bodies:
                 gap_leader = distance(self._ego_body, bodies[leader[0]])
-        if lane_id and lane_id not in self._lane_widths:
-            self._lane_widths[lane_id] = sumo.lane.getWidth(lane_id)
         return EgoObservation(
-            x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id,
-            lane_offset=vehicle.getLateralLanePosition(EGO_ID) if lane_id else math.nan,
-            lane_width=self._lane_widths[lane_id] if lane_id else math.nan,
-            gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=bool(partners),
+            x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=bool(partners),
             collision_with=partners[0] if partners else "")
 
     def _neighbour_bodies(self) -> dict[str, Body]:
