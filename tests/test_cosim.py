@@ -160,6 +160,16 @@ def test_pbc_pi_with_estimation_leaves_the_road_on_paper_circuit():
     assert estimated.status in ("left_road", "diverged")
 
 
+def band_amplitude(s, e, shortest, longest, step=0.05):
+    """Largest |value| [m] of the part of e(s) at wavelengths ``shortest`` to ``longest`` [m]
+    (e resampled every ``step`` metres, band-passed by FFT)."""
+    grid = np.arange(s[0], s[-1], step)
+    values = np.interp(grid, s, e)
+    frequencies = np.fft.rfftfreq(len(values), step)
+    keep = (frequencies >= 1.0 / longest) & (frequencies <= 1.0 / shortest)
+    return float(np.abs(np.fft.irfft(np.fft.rfft(values - values.mean()) * keep, len(values))).max())
+
+
 def test_paper_controllers_on_paper_circuit_nominal_dry(record_property):
     """Our numbers (not the paper's simulator): SMC and I&I finish under 10 cm; PBC-PI with
     the paper's gains leaves the road, since its loop linearised at e = 0 is unstable
@@ -173,6 +183,11 @@ def test_paper_controllers_on_paper_circuit_nominal_dry(record_property):
         record_property(f"{label}_max_abs_lateral_error_m", errors[label][1])
         if controller in ("smc", "ii"):  # to the route's end within 5 cm: no lane departure
             assert result.timeseries.lane_departure.max() == 0.0, label
+        if label == "smc":
+            # No chord ripple: against the lane polyline (3 m points) e(s) held 11.7 mm at 1-4 m wavelengths.
+            ripple = band_amplitude(result.timeseries.s.to_numpy(), result.timeseries.lateral_error.to_numpy(), 1.0, 4.0)
+            record_property("smc_lateral_error_1_to_4_m_wavelengths_m", ripple)
+            assert ripple < 0.0015
     assert errors["smc"][0] == "ok" and errors["smc"][1] < 0.10
     assert errors["ii"][0] == "ok" and errors["ii"][1] < 0.10
     assert errors["pbc_pi"][0] in ("left_road", "diverged") and errors["pbc_pi"][1] > 0.25

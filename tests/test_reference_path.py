@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import wrap_angle
-from evaluator.road.reference_path import LateralOffset, PolylinePath
+from evaluator.road.reference_path import ANCHOR_WINDOW_FACTOR, LateralOffset, PolylinePath
 from evaluator.road.sumo_route import read_network
 from evaluator.scenario.build import run_netconvert
 from evaluator.scenario.scenario import Sources
@@ -97,21 +97,36 @@ def test_curvature_of_the_driven_lane_is_within_2_percent_inside_arcs_and_steps_
     for at, level in ((start_left, 1 / radius_left), (start_left + length_left, 1 / radius_left),
                       (start_right, -1 / radius_right), (start_right + length_right, -1 / radius_right)):
         assert transition_width(s, kappa, at, level) <= 6.5
-    reach = margin + 1.0  # the window plus the spread of a vertex's turn over its neighbouring points
+    # The window plus the spread of a vertex's turn over its neighbouring points, and the reach
+    # of the re-anchoring offset (half its window, ANCHOR_WINDOW_FACTOR curvature windows): the
+    # heading interpolated between chord midpoints turns early at a straight-to-arc vertex and
+    # puts the integrated curve the chord sag L^2 / 8R (1.6 mm here) off the lane points; the
+    # offset that takes it back bends the path there by up to 6.4e-5 1/m (0.5 % of 1/R).
+    reach = max(margin + 1.0, 0.5 * ANCHOR_WINDOW_FACTOR * path.curvature_window)
     straight = (s < start_left - reach) | ((s > start_left + length_left + reach) & (s < start_right - reach))
     assert np.max(np.abs(kappa[straight])) < 1e-6
+    # Positions as smooth as the curvature: inside the arcs the path lies on the lane's arc,
+    # not on its chords (a polyline path, as before, is off the arc by the bulge of its 1 m
+    # chords, 1 / 8R): within half the bulge, and a quarter beyond the re-anchoring's reach.
+    for start, length, centre, radius in ((start_left, length_left, centre_left, radius_left),
+                                          (start_right, length_right, centre_right, radius_right)):
+        for edge, tolerance in ((margin, 0.5 / (8 * radius)), (reach, 0.25 / (8 * radius))):
+            inside = (s > start + edge) & (s < start + length - edge)
+            assert np.max(np.abs(np.hypot(path.x[inside] - centre[0], path.y[inside] - centre[1]) - radius)) < tolerance
     assert path.curvature_noise < 1e-5
     assert path.length == pytest.approx(3 * STRAIGHT + length_left + length_right, abs=0.05)
 
 
-def test_sparse_points_widen_the_window_and_keep_the_curvature():
-    """An OpenStreetMap-like arc with a point every 10 m: window 30 m, error within 3 %."""
-    arc, _, _ = arc_points(100.0, 0.0, 0.0, 100.0, math.pi / 2, spacing=10.0)
+def test_sparse_points_widen_the_window_and_keep_the_curvature_and_the_arc():
+    """An OpenStreetMap-like arc with a point every 10 m: window 30 m, curvature within 3 %
+    inside the arc, and the path on the arc itself, not on its chords (whose bulge is 12.5 cm)."""
+    arc, _, centre = arc_points(100.0, 0.0, 0.0, 100.0, math.pi / 2, spacing=10.0)
     points = [(0.0, 0.0), (100.0, 0.0)] + arc + [(arc[-1][0], arc[-1][1] + 100.0)]
     path = PolylinePath.from_points(points)
     assert path.curvature_window == pytest.approx(3 * 2 * 100.0 * math.sin(math.pi / 2 / 16 / 2), abs=0.2)
     inside = (path.s > 100.0 + path.curvature_window) & (path.s < 100.0 + 50 * math.pi - path.curvature_window)
     assert np.max(np.abs(path.curvature[inside] * 100.0 - 1.0)) < 0.03
+    assert np.max(np.abs(np.hypot(path.x[inside] - centre[0], path.y[inside] - centre[1]) - 100.0)) < 0.01
 
 
 def test_noise_estimate_matches_the_curvature_scatter_caused_by_point_scatter():

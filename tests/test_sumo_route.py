@@ -1,13 +1,14 @@
 """Route lanes against a SUMO-driven vehicle, route geometry and network errors."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from evaluator.errors import ScenarioError
 from evaluator.road.sumo_route import (check_route_edges, read_network, route_geometry, route_lanes,
-                                       shortest_route)
+                                       route_reference_path, shortest_route)
 from evaluator.scenario import load_scenario
 from evaluator.scenario.build import run_netconvert
 from evaluator.scenario.scenario import Sources
@@ -130,8 +131,12 @@ def test_s_increases_monotonically_along_a_drive_around_paper_circuit(drives):
         values.append(s)
         errors.append(point.lateral_error)
     steps = np.diff(values)
-    assert np.all(steps >= 0.0) and np.all(steps < TEST_SPEED * STEP + 1e-6)
-    assert np.max(np.abs(errors)) < 0.01
+    # SUMO's car drives the lane polyline, the path the smooth curve through its points: seen
+    # from the curve a point on a chord of an R 50 m curve with 3 m points, up to the chord's
+    # bulge (3^2 / (8 50) = 2.25 cm) inside it, advances faster by R / (R - bulge).
+    bulge = 3.0 ** 2 / (8 * 50.0)
+    assert np.all(steps >= 0.0) and np.all(steps < TEST_SPEED * STEP * 50.0 / (50.0 - bulge) + 1e-6)
+    assert np.max(np.abs(errors)) < bulge + 1e-3
     assert values[-1] == pytest.approx(path.length, abs=TEST_SPEED * STEP + 0.2)
     start, end = path.pose_at(0.0), path.pose_at(path.length)
     assert math.dist(start[:2], end[:2]) < 0.5
@@ -230,3 +235,16 @@ def test_missing_or_corrupt_networks_are_one_line_errors(tmp_path, content, mess
     with pytest.raises(ScenarioError, match=message) as error:
         read_network(net_file)
     assert str(net_file) in str(error.value) and "\n" not in str(error.value)
+
+
+def test_overlapping_shapes_at_a_joint_do_not_step_back():
+    """The second lane starts 0.6 m behind the end of the first (and 5 cm to the side): its
+    first point would make the route step back, a heading reversal that gave curvature
+    spikes of +-0.1 1/m; it is dropped and the lane starts 0.6 m before the join."""
+    net = read_network(Path(__file__).parent / "data" / "overlapping_lanes.net.xml")
+    geometry = route_geometry(net, ["A", "B"], 0, "test")
+    assert geometry.points == ((0.0, 0.0), (100.0, 0.0), (200.0, 0.05))
+    assert [lane.start for lane in geometry.lanes] == pytest.approx([0.0, 99.4])
+    assert geometry.joins[0].gap == pytest.approx(math.hypot(0.6, 0.05))
+    path = route_reference_path(geometry)
+    assert np.max(np.abs(path.curvature)) < 1e-4

@@ -1,28 +1,50 @@
 """A reference path built from a polyline (the concatenated lane shapes of a SUMO route).
 
-SUMO gives lanes as polylines and no curvature. The path keeps the polyline's positions,
-resampled every ~0.5 m along its true arc length, and derives a smooth heading and
-curvature from them (measured in ``docs/SUMO.md`` and ``tests/test_reference_path.py``):
+SUMO gives lanes as polylines and no curvature. The path is a smooth curve through the
+polyline's points, sampled every ~0.5 m, whose positions, heading and curvature are one
+curve (measured in ``docs/SUMO.md``, ``tests/test_reference_path.py`` and
+``tests/test_sparse_geometry.py``):
 
 1. the heading of every polyline segment, placed at the segment's midpoint (a chord of an arc
    has exactly the arc's tangent direction at its midpoint; a segment longer than its
    neighbour holds its heading up to half the neighbour's length from their common point),
    unwrapped and interpolated linearly onto the 0.5 m grid;
 2. a Savitzky-Golay filter of order 2 over a window of ``curvature_window`` metres gives the
-   smooth heading (value) and the curvature (first derivative); the ends are padded with the
-   end headings, i.e. the path continues straight;
-3. ``curvature_rate`` is d(curvature)/ds [1/m^2] of the smooth curvature.
+   smooth heading (value) and curvature (first derivative); the ends are padded with the end
+   headings, i.e. the path continues straight;
+3. positions: the smooth heading integrated from the first point (trapezoidal rule). On an
+   arc this is the arc through the points; where the curvature changes, the heading
+   interpolated between chord midpoints turns early or late and the curve drifts from the
+   points by up to the chord bulge L^2 / 8R;
+4. re-anchoring: each point's distance from that curve along its normal, interpolated
+   linearly and smoothed by a Savitzky-Golay filter over ANCHOR_WINDOW_FACTOR windows (its
+   ends pinned), is the lateral offset d(s) that takes the curve back through the points; the
+   offset curve's heading and curvature follow from d, d', d'' in closed form
+   (:func:`_offset_curve`), so positions, heading and curvature stay consistent;
+5. the samples are re-parametrised so that every point's foot lies at its polyline arc
+   length: ``s`` is the route's arc length as SUMO counts it along the lanes (the true arc
+   length of the smooth curve differs by the chords' shortfall, about L^2 / 24R^2);
+6. ``curvature_rate`` is d(curvature)/ds [1/m^2] of the curvature.
 
-The window is 10 m unless the points on curves are sparse (OpenStreetMap ways, junction
-lanes with few points): then it is three times the spacing of the points on curves (90th
-percentile), at most 40 m. With 10 m a curvature step is spread over 6.5 m (10 % to 90 %).
+So the lateral error measured against the path holds no polyline component (no chord
+ripple): inside arcs the path is off the true arc by at most half the chords' bulge L^2 / 8R
+near the arc's ends and a quarter beyond the re-anchoring's reach (netconvert lanes, 1 m
+points), and within 1.5 cm of arcs sampled every 50 m (bulge 0.29-0.54 m).
+
+The window is chosen automatically unless given: 10 m, or three times the spacing of the
+points on curves (90th percentile) when they are sparse (OpenStreetMap ways, junction lanes
+with few points), at most 40 m; then narrower (NARROWER_WINDOWS) while a lane point lies more
+than POINT_TOLERANCE from the path or a corner's radius exceeds a circle fitted to its lane
+points by more than CORNER_TOLERANCE (:mod:`evaluator.road.fidelity`), so tight corners are
+not flattened. With 10 m a curvature step is spread over 6.5 m (10 % to 90 %).
 
 Projection walks from ``s_hint`` along the samples: the foot point at ``s`` is where the pose
 lies on the path's normal, with the normal interpolated linearly between samples, so ``s`` is
 continuous in the pose and :meth:`PolylinePath.pose_at` and :meth:`PolylinePath.project` are
 exact inverses. ``s`` keeps increasing along the route (a sequence of lanes); a circuit driven
 for several laps is a route that repeats its edges. Beyond both ends the path continues
-straight along its end headings with zero curvature.
+straight along its end headings with zero curvature. The projection
+(:mod:`evaluator.road.projection`) reads only the plain arrays of ``samples``.
 """
 
 from __future__ import annotations
@@ -47,6 +69,15 @@ WINDOW_PER_POINT_SPACING = 3.0
 """Automatic window = this many times the spacing of the polyline points on curves."""
 CURVED_VERTEX_TURN = 1e-3
 """A polyline vertex turning by more than this [rad] lies on a curve."""
+NARROWER_WINDOWS = (30.0, 20.0, 15.0, 10.0)
+"""Windows [m] the automatic choice falls back to, in turn, while the path does not follow
+the lane points (see :meth:`PolylinePath.from_points`)."""
+CORNER_TOLERANCE = 0.05
+"""A corner's radius may exceed the circle fit on its lane points by this share."""
+POINT_TOLERANCE = 0.05
+"""A lane point may lie this far [m] from the path."""
+ANCHOR_WINDOW_FACTOR = 3.0
+"""The re-anchoring offset is smoothed over this many curvature windows."""
 MERGE_DISTANCE = 0.01
 """Polyline points closer than this to the previous one are dropped [m]."""
 SEARCH_WINDOW = 50.0
@@ -112,10 +143,10 @@ def _merge_close_points(points: np.ndarray) -> np.ndarray:
 
 
 def automatic_curvature_window(segment_lengths: np.ndarray, segment_headings: np.ndarray) -> float:
-    """The Savitzky-Golay window [m] for a polyline with these segment lengths [m] and
-    unwrapped headings [rad]: WINDOW_PER_POINT_SPACING times the 90th percentile of the
-    spacing at vertices that turn (the shorter adjacent segment), within
-    [MIN_CURVATURE_WINDOW, MAX_CURVATURE_WINDOW]."""
+    """The widest Savitzky-Golay window [m] the automatic choice tries for a polyline with
+    these segment lengths [m] and unwrapped headings [rad]: WINDOW_PER_POINT_SPACING times
+    the 90th percentile of the spacing at vertices that turn (the shorter adjacent segment),
+    within [MIN_CURVATURE_WINDOW, MAX_CURVATURE_WINDOW]."""
     turns = np.abs(np.diff(segment_headings))
     curved = turns > CURVED_VERTEX_TURN
     if not curved.any():
@@ -141,6 +172,83 @@ def _grid_heading(points: np.ndarray, grid: np.ndarray) -> np.ndarray:
     after = np.minimum(lengths, np.concatenate((lengths[1:], lengths[-1:])))
     knots = np.column_stack((nodes[:-1] + 0.5 * before, nodes[1:] - 0.5 * after)).ravel()
     return np.interp(grid, knots, np.repeat(headings, 2))
+
+
+def _offset_curve(x: np.ndarray, y: np.ndarray, heading: np.ndarray, kappa0: np.ndarray, kappa0_rate: np.ndarray,
+                  d: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The curve ``d`` [m] left of the curve (x, y, heading, curvature kappa0, its rate
+    kappa0') given at its arc lengths s0, with d' = ``d1`` and d'' = ``d2``: its x, y [m],
+    heading [rad], curvature [1/m] and ds/ds0 [-], all at s0.
+
+    With A = 1 - kappa0 d and B = d' the shifted curve has ds/ds0 = sqrt(A^2 + B^2),
+    heading heading0 + atan2(B, A) and curvature
+    (kappa0 (A^2 + B^2) + A d'' + B (kappa0' d + kappa0 d')) / (A^2 + B^2)^(3/2).
+    """
+    a = 1.0 - kappa0 * d
+    stretch = np.hypot(a, d1)
+    curvature = (kappa0 * stretch ** 2 + a * d2 + d1 * (kappa0_rate * d + kappa0 * d1)) / stretch ** 3
+    return (x - d * np.sin(heading), y + d * np.cos(heading), heading + np.arctan2(d1, a), curvature, stretch)
+
+
+def _integrate_heading(heading: np.ndarray, step: float, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions x, y [m] of the curve from ``start`` with ``heading`` [rad] sampled every
+    ``step`` [m] of arc length (trapezoidal rule)."""
+    cos, sin = np.cos(heading), np.sin(heading)
+    x = start[0] + np.concatenate(([0.0], np.cumsum(0.5 * (cos[1:] + cos[:-1]) * step)))
+    y = start[1] + np.concatenate(([0.0], np.cumsum(0.5 * (sin[1:] + sin[:-1]) * step)))
+    return x, y
+
+
+def _anchor(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x: np.ndarray, y: np.ndarray,
+            heading: np.ndarray, curvature: np.ndarray, step: float, window: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lateral offset d [m] (left positive) that re-anchors the integrated curve (x, y,
+    heading, curvature on ``grid``) to the polyline ``points`` (at arc lengths ``nodes``), with d' [-]
+    and d'' [1/m]: each point's distance from the curve along its normal, interpolated
+    linearly between the points and smoothed by a Savitzky-Golay filter (order 2) over
+    ``window`` [m]."""
+    from scipy.interpolate import PchipInterpolator
+    from scipy.signal import savgol_filter  # 1 s to import: only when a path is built
+
+    h = np.interp(nodes, grid, heading)
+    residual = (points[:, 1] - np.interp(nodes, grid, y)) * np.cos(h) - (points[:, 0] - np.interp(nodes, grid, x)) * np.sin(h)
+    # Between two samples the curve bulges from their chord by kappa step^2 u (1 - u) / 2.
+    u = np.clip(nodes / step - np.floor(nodes / step), 0.0, 1.0)
+    residual += 0.5 * np.interp(nodes, grid, curvature) * step ** 2 * u * (1.0 - u)
+    raw = np.interp(grid, nodes, residual)
+    length = 2 * max(1, round(0.5 * window / step)) + 1
+    if length > len(grid):
+        length = len(grid) - (1 - len(grid) % 2)
+    if length < 3:
+        return raw, np.gradient(raw, step), np.zeros_like(raw)
+    d, d1, d2 = (savgol_filter(raw, length, 2, deriv=k, delta=step, mode="interp") for k in range(3))
+    # Pin both ends to their points: blend the end errors out over the window (quintic smoothstep).
+    span = min(window, grid[-1])
+    for error, u, sign in ((raw[0] - d[0], grid / span, 1.0), (raw[-1] - d[-1], (grid[-1] - grid) / span, -1.0)):
+        near = u < 1.0
+        h, h1, h2 = _smoothstep(u[near])
+        d[near] += error * (1.0 - h)
+        d1[near] -= sign * error * h1 / span
+        d2[near] -= error * h2 / span ** 2
+    return d, d1, d2
+
+
+def _match_arc_length(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x: np.ndarray, y: np.ndarray,
+                      heading: np.ndarray, curvature: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The curve (x, y, heading, curvature on ``grid``) re-parametrised so that the foot point
+    of every polyline point lies at that point's polyline arc length (``nodes``): each
+    point's distance along the tangent from the curve, interpolated monotonically (PCHIP),
+    shifts where the samples are taken."""
+    from scipy.interpolate import PchipInterpolator
+
+    h = np.interp(nodes, grid, heading)
+    along = (points[:, 0] - np.interp(nodes, grid, x)) * np.cos(h) + (points[:, 1] - np.interp(nodes, grid, y)) * np.sin(h)
+    shift = PchipInterpolator(nodes, along)(grid) if len(nodes) > 2 else np.interp(grid, nodes, along)
+    where = grid + shift
+    # Beyond the ends the curve continues straight along its end headings.
+    beyond = np.where(where < 0.0, where, np.where(where > grid[-1], where - grid[-1], 0.0))
+    end_heading = np.where(where < 0.0, heading[0], heading[-1])
+    return (np.interp(where, grid, x) + beyond * np.cos(end_heading), np.interp(where, grid, y) + beyond * np.sin(end_heading),
+            np.interp(where, grid, heading), np.interp(where, grid, curvature))
 
 
 def _savitzky_golay(theta: np.ndarray, spacing: float, window: float) -> tuple[np.ndarray, np.ndarray]:
@@ -248,7 +356,8 @@ class PolylinePath:
     def from_points(cls, points: Sequence[Sequence[float]] | np.ndarray, *, spacing: float = SAMPLE_SPACING,
                     curvature_window: float | None = None, search_window: float = SEARCH_WINDOW) -> "PolylinePath":
         """The path along a polyline of (x, y) ``points`` [m]; ``curvature_window`` [m]
-        overrides the automatic window (:func:`automatic_curvature_window`)."""
+        overrides the automatic window: :func:`automatic_curvature_window`, or the first of
+        the NARROWER_WINDOWS with which the path follows the points (:meth:`_follows`)."""
         raw = np.asarray(points, dtype=float)
         if raw.ndim != 2 or raw.shape[1] != 2 or len(raw) < 2 or not np.isfinite(raw).all():
             raise ConfigError("reference path: needs at least two finite (x, y) points")
@@ -262,40 +371,60 @@ class PolylinePath:
         if total < 2.0 * spacing:
             raise ConfigError(f"reference path: the polyline is {total:.3f} m long; it must be at least {2 * spacing} m")
         if curvature_window is None:
-            curvature_window = automatic_curvature_window(lengths, np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+            widest = automatic_curvature_window(lengths, np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+            windows = (widest,) + tuple(w for w in NARROWER_WINDOWS if w < widest)
         elif not (math.isfinite(curvature_window) and curvature_window >= 2.0 * spacing):
             raise ConfigError(f"reference path: curvature_window must be at least {2 * spacing} m, got {curvature_window!r}")
-        count = math.ceil(total / spacing)
-        grid = np.linspace(0.0, total, count + 1)
-        step = total / count
-        heading, curvature = _savitzky_golay(_grid_heading(pts, grid), step, curvature_window)
-        noise = _curvature_noise(pts, nodes, grid, curvature, step, curvature_window)
-        return cls(np.interp(grid, nodes, pts[:, 0]), np.interp(grid, nodes, pts[:, 1]), heading, curvature,
-                   spacing=step, curvature_window=curvature_window, curvature_noise=noise,
+        else:
+            windows = (curvature_window,)
+        grid = np.linspace(0.0, total, math.ceil(total / spacing) + 1)
+        theta = _grid_heading(pts, grid)
+        for window in windows[:-1]:
+            path = cls._smoothed(pts, nodes, grid, theta, window, search_window)
+            if path._follows(pts):
+                return path
+        return cls._smoothed(pts, nodes, grid, theta, windows[-1], search_window)
+
+    @classmethod
+    def _smoothed(cls, pts: np.ndarray, nodes: np.ndarray, grid: np.ndarray, theta: np.ndarray, window: float,
+                  search_window: float) -> "PolylinePath":
+        """The path through ``pts`` (at arc lengths ``nodes``) from the grid headings
+        ``theta`` smoothed over ``window`` [m] (the steps 2 to 5 of the module docstring)."""
+        step = grid[1] - grid[0]
+        heading, curvature = _savitzky_golay(theta, step, window)
+        noise = _curvature_noise(pts, nodes, grid, curvature, step, window)
+        x, y = _integrate_heading(heading, step, pts[0])
+        offset = _anchor(pts, nodes, grid, x, y, heading, curvature, step, ANCHOR_WINDOW_FACTOR * window)
+        x, y, heading, curvature, _ = _offset_curve(x, y, heading, curvature, np.gradient(curvature, step), *offset)
+        x, y, heading, curvature = _match_arc_length(pts, nodes, grid, x, y, heading, curvature)
+        return cls(x, y, heading, curvature, spacing=step, curvature_window=window, curvature_noise=noise,
                    search_window=search_window)
+
+    def _follows(self, points: np.ndarray) -> bool:
+        """Whether every lane point lies within POINT_TOLERANCE of the path and no corner's
+        radius exceeds the circle fit on its lane points by more than CORNER_TOLERANCE."""
+        from evaluator.road.fidelity import corners, polyline_distance
+
+        if polyline_distance(self, points).points_max > POINT_TOLERANCE:
+            return False
+        return all(not math.isfinite(c.fit_radius) or c.radius <= (1.0 + CORNER_TOLERANCE) * c.fit_radius
+                   for c in corners(self, points))
 
     def with_offset(self, offset: LateralOffset) -> "PolylinePath":
         """This path shifted left by ``offset`` (a function of the route arc length), with the
         shifted curve's own arc length, heading and curvature.
 
-        With A = 1 - kappa0 d and B = d' the shifted curve has ds/ds0 = sqrt(A^2 + B^2),
-        heading heading0 + atan2(B, A) and curvature
-        (kappa0 (A^2 + B^2) + A d'' + B (kappa0' d + kappa0 d')) / (A^2 + B^2)^(3/2).
-        """
+        (:func:`_offset_curve`)."""
         if self.route_s is not self.s:
             raise ConfigError("reference path: a lateral offset applies to a route's path, not to an offset path")
         d, d1, d2 = offset.evaluate(self.s)
-        k0, k0_rate = self.curvature, self.curvature_rate
-        a = 1.0 - k0 * d
+        a = 1.0 - self.curvature * d
         if a.min() <= 0.1:
             worst = int(np.argmin(a))
             raise ConfigError(f"lateral offset: {d[worst]:.2f} m at s = {self.s[worst]:.1f} m reaches the centre "
-                              f"of the curve (radius {1.0 / abs(k0[worst]):.1f} m)")
-        stretch = np.hypot(a, d1)
-        heading = self.heading + np.arctan2(d1, a)
-        curvature = (k0 * stretch ** 2 + a * d2 + d1 * (k0_rate * d + k0 * d1)) / stretch ** 3
-        x = self.x - d * np.sin(self.heading)
-        y = self.y + d * np.cos(self.heading)
+                              f"of the curve (radius {1.0 / abs(self.curvature[worst]):.1f} m)")
+        x, y, heading, curvature, stretch = _offset_curve(self.x, self.y, self.heading, self.curvature,
+                                                          self.curvature_rate, d, d1, d2)
         s_new = np.concatenate(([0.0], np.cumsum(0.5 * (stretch[1:] + stretch[:-1]) * self.spacing)))
         count = math.ceil(s_new[-1] / self.spacing)
         grid = np.linspace(0.0, s_new[-1], count + 1)

@@ -27,6 +27,9 @@ from evaluator.road.reference_path import LateralOffset, PolylinePath
 
 JOIN_TOLERANCE = 0.01
 """Consecutive lane shapes whose end and start are closer than this [m] share the point."""
+MAX_JOIN_TURN = math.radians(120.0)
+"""A next shape whose first point makes the route turn back by more than this [rad] at a
+join starts behind the previous shape's end (overlapping shapes): that point is dropped."""
 LISTED_NAMES = 8
 """How many edge or lane ids an error message lists at most."""
 
@@ -213,6 +216,11 @@ def _heading(a: Sequence[float], b: Sequence[float]) -> float:
     return math.atan2(b[1] - a[1], b[0] - a[0])
 
 
+def _turn(a: Sequence[float], b: Sequence[float], c: Sequence[float]) -> float:
+    """|heading change| [rad] at ``b`` of the polyline a, b, c."""
+    return abs(math.remainder(_heading(b, c) - _heading(a, b), 2.0 * math.pi))
+
+
 def _shape(lane) -> list[tuple[float, float]]:
     """The lane's shape without repeated points (x, y) [m]."""
     shape = []
@@ -254,6 +262,13 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
             start = s + gap
             if gap < JOIN_TOLERANCE:
                 shape, start = shape[1:], s
+            if len(shape) > 1 and len(points) > 1 and _turn(points[-2], points[-1], shape[0]) > MAX_JOIN_TURN:
+                # The lane starts where the previous end lies along its first segment, behind that end.
+                direction = _heading(shape[0], shape[1])
+                start = s - ((points[-1][0] - shape[0][0]) * math.cos(direction)
+                             + (points[-1][1] - shape[0][1]) * math.sin(direction))
+                while len(shape) > 1 and _turn(points[-2], points[-1], shape[0]) > MAX_JOIN_TURN:
+                    shape = shape[1:]
         for point in shape:
             if points:
                 s += math.dist(points[-1], point)

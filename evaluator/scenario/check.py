@@ -9,6 +9,13 @@ What is checked, and when it is an error (the check fails) or a warning:
   start and the heading kink there (warning above 0.05 m or 5 degrees, error above 0.5 m or
   20 degrees);
 - the curvature noise estimate of the reference path (warning above 1e-4 1/m);
+- the reference path against the lane points (:mod:`evaluator.road.fidelity`): how far it
+  lies from the lane polyline and the lane points from it (warning when a lane point is more
+  than POINT_TOLERANCE away), and every corner's radius against a circle fitted to the lane
+  points around its apex (warning when the path's radius is more than CORNER_TOLERANCE above
+  the fit: the smoothing flattened the corner); each corner's advised speed
+  ``sqrt(a_lim / kappa)`` uses the larger of the two curvatures (warning when the profile is
+  faster there);
 - the speed profile against a lateral-acceleration limit ``a_lim(s) = min(a_max,
   friction_utilisation mu(s) g)``: the profile's speed along ``s`` (as the speed follower
   drives it, without traffic) must stay below ``sqrt(a_lim / |curvature|)`` (error);
@@ -25,6 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from evaluator.errors import ConfigError
+from evaluator.road.fidelity import Corner, PolylineDistance, corners, polyline_distance
+from evaluator.road.reference_path import CORNER_TOLERANCE, MIN_CURVATURE_WINDOW, POINT_TOLERANCE
 from evaluator.vehicle.params import GRAVITY
 from evaluator.scenario.build import network_matches_sources
 from evaluator.scenario.scenario import Scenario
@@ -74,7 +83,8 @@ class SpeedCheck:
 class CheckReport:
     """What ``evaluate scenario check`` measured. Lengths [m], curvature [1/m], angles [rad],
     accelerations [m/s^2], times [s]; ``network_matches_sources`` is None when not compared
-    (no sources, or ``compare_sources=False``)."""
+    (no sources, or ``compare_sources=False``); ``corner_speeds`` holds, per corner, the
+    advised speed and the profile's speed at the apex [m/s] (nan beyond the run)."""
 
     scenario: str
     file: Path
@@ -97,6 +107,9 @@ class CheckReport:
     expected_duration: float
     traffic: str
     network_matches_sources: bool | None
+    polyline: PolylineDistance
+    corners: tuple[Corner, ...]
+    corner_speeds: tuple[tuple[float, float], ...]
     findings: tuple[Finding, ...]
     speed: SpeedCheck = field(repr=False, compare=False)
 
@@ -113,6 +126,10 @@ class CheckReport:
             ("curvature", f"{self.curvature_min:+.5f} to {self.curvature_max:+.5f} 1/m "
                           f"(window {self.curvature_window:.1f} m, noise estimate {self.curvature_noise:.1e} 1/m)"),
             ("lane joins", f"largest gap {self.largest_gap:.3f} m, largest kink {math.degrees(self.largest_kink):.2f} deg"),
+            ("reference vs lane polyline", f"path up to {self.polyline.path_max:.3f} m from the polyline (s = "
+                                           f"{self.polyline.path_at:.1f} m); lane points up to "
+                                           f"{self.polyline.points_max:.3f} m from the path (s = "
+                                           f"{self.polyline.points_at:.1f} m)"),
             ("speed", f"{self.speed_min:.1f} to {self.speed_max:.1f} m/s"),
             ("lateral acceleration", f"max {self.max_lateral_acceleration:.2f} m/s^2 at s = "
                                      f"{self.max_lateral_acceleration_at:.1f} m "
@@ -124,6 +141,17 @@ class CheckReport:
         lines = [f"# Scenario check: {self.scenario}", "", f"Result: **{'passed' if self.passed else 'FAILED'}**",
                  "", "| quantity | value |", "| --- | --- |"]
         lines += [f"| {name} | {value} |" for name, value in rows]
+        if self.corners:
+            lines += ["", "## Corners", "",
+                      "Radius of the reference path at the apex and of a circle fitted to the lane points there; the "
+                      "advised speed uses the smaller radius.", "",
+                      "| s [m] | turn | radius [m] | circle fit [m] | path vs fit | advised speed [m/s] | profile [m/s] |",
+                      "| --- | --- | --- | --- | --- | --- | --- |"]
+            for corner, (advised, profile) in zip(self.corners, self.corner_speeds):
+                share = corner.radius / corner.fit_radius - 1.0 if math.isfinite(corner.fit_radius) else math.nan
+                lines.append(f"| {corner.start:.0f}-{corner.end:.0f} (apex {corner.apex:.0f}) | "
+                             f"{'left' if corner.direction > 0 else 'right'} | {corner.radius:.1f} | "
+                             f"{corner.fit_radius:.1f} | {share:+.1%} | {advised:.1f} | {profile:.1f} |")
         lines += ["", "## Findings", ""]
         lines += [f"- {f.level}: {f.check}: {f.message}" for f in self.findings] or ["- none"]
         if figure:
@@ -194,10 +222,30 @@ def check_scenario(scenario: Scenario, *, max_lateral_acceleration: float = MAX_
                                         f"{what} from {join.from_lane} to {join.to_lane} at s = {join.s:.1f} m"))
     if path.curvature_noise > NOISE_WARNING:
         findings.append(Finding("warning", "curvature noise",
-                                f"estimated {path.curvature_noise:.1e} 1/m (above {NOISE_WARNING:.0e}); the shape points "
-                                f"scatter: rebuild with more precision or set curvature_window larger than "
-                                f"{path.curvature_window:.1f} m"))
+                                f"estimated {path.curvature_noise:.1e} 1/m (above {NOISE_WARNING:.0e}) with the "
+                                f"{path.curvature_window:.1f} m window; the shape points scatter sideways: give the "
+                                f"source coordinates more digits (the build writes --precision 4) or smooth them at "
+                                f"the source; a wider curvature_window lowers the noise but flattens tight corners"))
+    lane_path = scenario.lane_path()
+    points = np.array(geometry.points)
+    distance = polyline_distance(lane_path, points)
+    found = tuple(corners(lane_path, points))
+    if distance.points_max > POINT_TOLERANCE:
+        findings.append(Finding("warning", "reference path",
+                                f"a lane point is {distance.points_max:.3f} m from the reference path at s = "
+                                f"{distance.points_at:.1f} m (above {POINT_TOLERANCE} m): the points turn faster there "
+                                f"than the {lane_path.curvature_window:.1f} m curvature window follows; "
+                                + _narrower(lane_path.curvature_window, scenario.curvature_window is None)))
+    for corner in found:
+        if math.isfinite(corner.fit_radius) and corner.radius > (1.0 + CORNER_TOLERANCE) * corner.fit_radius:
+            findings.append(Finding("warning", "corner radius",
+                                    f"at s = {corner.apex:.1f} m the path's radius {corner.radius:.1f} m is "
+                                    f"{corner.radius / corner.fit_radius - 1.0:.0%} above the circle fit "
+                                    f"{corner.fit_radius:.1f} m on the lane points: the {lane_path.curvature_window:.1f} m "
+                                    f"window flattens the corner; " + _narrower(lane_path.curvature_window, scenario.curvature_window is None)))
     speed = _speed_check(scenario, max_lateral_acceleration, friction_utilisation, findings)
+    corner_speeds = tuple(_corner_speed(corner, scenario, path, speed, max_lateral_acceleration, friction_utilisation,
+                                        findings) for corner in found)
     worst = int(np.nanargmax(speed.lateral_acceleration)) if np.isfinite(speed.lateral_acceleration).any() else 0
     return CheckReport(
         scenario=scenario.name, file=scenario.file, length=path.length, lanes=len(geometry.lanes),
@@ -210,4 +258,30 @@ def check_scenario(scenario: Scenario, *, max_lateral_acceleration: float = MAX_
         max_lateral_acceleration_at=float(speed.s[worst]), lateral_acceleration_limit=max_lateral_acceleration,
         speed_min=float(np.nanmin(speed.speed)), speed_max=float(np.nanmax(speed.speed)),
         start_s=float(speed.s[0]), end_s=float(speed.s[-1]), expected_duration=float(speed.time[-1]),
-        traffic=str(scenario.traffic()), network_matches_sources=matches, findings=tuple(findings), speed=speed)
+        traffic=str(scenario.traffic()), network_matches_sources=matches, polyline=distance, corners=found,
+        corner_speeds=corner_speeds, findings=tuple(findings), speed=speed)
+
+
+def _narrower(window: float, automatic: bool) -> str:
+    """The remedy for a path that does not follow its lane points."""
+    if window > MIN_CURVATURE_WINDOW and not automatic:
+        return f"leave curvature_window out of scenario.yaml (the automatic choice narrows it down to " \
+               f"{MIN_CURVATURE_WINDOW:g} m until the path follows the lane points)"
+    return "add shape points on the curve (they are too sparse for its radius)"
+
+
+def _corner_speed(corner: Corner, scenario: Scenario, path, speed: SpeedCheck, max_lateral_acceleration: float,
+                  friction_utilisation: float, findings: list[Finding]) -> tuple[float, float]:
+    """(advised speed, profile speed) [m/s] at the corner's apex: sqrt(a_lim / kappa) with the
+    conservative (smaller) radius; a warning when the profile is faster."""
+    apex = float(path.s_at_route_s(corner.apex))
+    limit = min(max_lateral_acceleration, friction_utilisation * scenario.friction_at(apex) * GRAVITY)
+    advised = math.sqrt(limit * corner.conservative_radius)
+    profile = float(np.interp(apex, speed.s, speed.speed)) if speed.s[0] <= apex <= speed.s[-1] else math.nan
+    if profile > advised * (1.0 + 1e-9):
+        findings.append(Finding("warning", "corner speed",
+                                f"the profile drives {profile:.1f} m/s at the apex of the corner at s = {corner.apex:.1f} m; the "
+                                f"advice for radius {corner.conservative_radius:.1f} m (the smaller of path and circle "
+                                f"fit) is at most {advised:.1f} m/s"))
+    return advised, profile
+
