@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import wrap_angle
-from evaluator.road.reference_path import ANCHOR_WINDOW_FACTOR, LateralOffset, PolylinePath
+from evaluator.road.reference_path import ANCHOR_WINDOW_FACTORS, LateralOffset, PolylinePath
 from evaluator.road.sumo_route import read_network
 from evaluator.scenario.build import run_netconvert
 from evaluator.scenario.scenario import Sources
@@ -98,11 +98,11 @@ def test_curvature_of_the_driven_lane_is_within_2_percent_inside_arcs_and_steps_
                       (start_right, -1 / radius_right), (start_right + length_right, -1 / radius_right)):
         assert transition_width(s, kappa, at, level) <= 6.5
     # The window plus the spread of a vertex's turn over its neighbouring points, and the reach
-    # of the re-anchoring offset (half its window, ANCHOR_WINDOW_FACTOR curvature windows): the
+    # of the re-anchoring offset (half its window, up to 3 curvature windows): the
     # heading interpolated between chord midpoints turns early at a straight-to-arc vertex and
     # puts the integrated curve the chord sag L^2 / 8R (1.6 mm here) off the lane points; the
-    # offset that takes it back bends the path there by up to 6.4e-5 1/m (0.5 % of 1/R).
-    reach = max(margin + 1.0, 0.5 * ANCHOR_WINDOW_FACTOR * path.curvature_window)
+    # offset that takes it back bends the path there by about 3e-5 1/m (0.3 % of 1/R).
+    reach = max(margin + 1.0, 0.5 * max(ANCHOR_WINDOW_FACTORS) * path.curvature_window)
     straight = (s < start_left - reach) | ((s > start_left + length_left + reach) & (s < start_right - reach))
     assert np.max(np.abs(kappa[straight])) < 1e-6
     # Positions as smooth as the curvature: inside the arcs the path lies on the lane's arc,

@@ -17,8 +17,8 @@ curve (measured in ``docs/SUMO.md``, ``tests/test_reference_path.py`` and
    interpolated between chord midpoints turns early or late and the curve drifts from the
    points by up to the chord bulge L^2 / 8R;
 4. re-anchoring: each point's distance from that curve along its normal, interpolated
-   linearly and smoothed by a Savitzky-Golay filter over ANCHOR_WINDOW_FACTOR windows (its
-   ends pinned), is the lateral offset d(s) that takes the curve back through the points; the
+   linearly and smoothed by a Savitzky-Golay filter over 3 (or, if the path then does not
+   follow the points, 2) curvature windows (ANCHOR_WINDOW_FACTORS; its ends pinned), is the lateral offset d(s) that takes the curve back through the points; the
    offset curve's heading and curvature follow from d, d', d'' in closed form
    (:func:`_offset_curve`), so positions, heading and curvature stay consistent;
 5. the samples are re-parametrised so that every point's foot lies at its polyline arc
@@ -76,8 +76,9 @@ CORNER_TOLERANCE = 0.05
 """A corner's radius may exceed the circle fit on its lane points by this share."""
 POINT_TOLERANCE = 0.05
 """A lane point may lie this far [m] from the path."""
-ANCHOR_WINDOW_FACTOR = 3.0
-"""The re-anchoring offset is smoothed over this many curvature windows."""
+ANCHOR_WINDOW_FACTORS = (3.0, 2.0)
+"""The re-anchoring offset is smoothed over this many curvature windows: the first, or the
+second while the path does not follow the lane points."""
 MERGE_DISTANCE = 0.01
 """Polyline points closer than this to the previous one are dropped [m]."""
 SEARCH_WINDOW = 50.0
@@ -162,7 +163,8 @@ def _grid_heading(points: np.ndarray, grid: np.ndarray) -> np.ndarray:
     A segment's heading is placed at its midpoint when its neighbours are as long as it is;
     a segment longer than a neighbour holds its heading up to half the neighbour's length
     from their common point, so the turn at every point is spread over the spacing of the
-    points around it (a long straight next to a densely sampled arc stays straight).
+    points around it (a long straight next to a densely sampled arc stays straight). Before
+    the first and after the last midpoint the heading changes at the rate of the nearest ramp.
     """
     d = np.diff(points, axis=0)
     lengths = np.hypot(d[:, 0], d[:, 1])
@@ -171,7 +173,18 @@ def _grid_heading(points: np.ndarray, grid: np.ndarray) -> np.ndarray:
     before = np.minimum(lengths, np.concatenate((lengths[:1], lengths[:-1])))
     after = np.minimum(lengths, np.concatenate((lengths[1:], lengths[-1:])))
     knots = np.column_stack((nodes[:-1] + 0.5 * before, nodes[1:] - 0.5 * after)).ravel()
-    return np.interp(grid, knots, np.repeat(headings, 2))
+    values = np.repeat(headings, 2)
+    theta = np.interp(grid, knots, values)
+    if len(headings) > 1:
+        # Between the end points and the end segments' midpoints the turn goes on at the rate
+        # of the nearest ramp (a route that ends inside a sampled curve keeps turning to its
+        # end), scaled down by (neighbour / end segment length)^2 when the end segment is
+        # the longer one (a long straight holds its heading, as above).
+        for edge, inner, ramp, (end, neighbour) in ((grid < knots[0], 0, (1, 2), lengths[:2]),
+                                                    (grid > knots[-1], -1, (-3, -2), lengths[:-3:-1])):
+            rate = (values[ramp[1]] - values[ramp[0]]) / max(knots[ramp[1]] - knots[ramp[0]], 1e-9)
+            theta[edge] = values[inner] + rate * min(1.0, neighbour / end) ** 2 * (grid[edge] - knots[inner])
+    return theta
 
 
 def _offset_curve(x: np.ndarray, y: np.ndarray, heading: np.ndarray, kappa0: np.ndarray, kappa0_rate: np.ndarray,
@@ -357,7 +370,8 @@ class PolylinePath:
                     curvature_window: float | None = None, search_window: float = SEARCH_WINDOW) -> "PolylinePath":
         """The path along a polyline of (x, y) ``points`` [m]; ``curvature_window`` [m]
         overrides the automatic window: :func:`automatic_curvature_window`, or the first of
-        the NARROWER_WINDOWS with which the path follows the points (:meth:`_follows`)."""
+        the NARROWER_WINDOWS with which the path follows the points (:meth:`_follows`); for
+        each window the re-anchoring tries the ANCHOR_WINDOW_FACTORS in turn."""
         raw = np.asarray(points, dtype=float)
         if raw.ndim != 2 or raw.shape[1] != 2 or len(raw) < 2 or not np.isfinite(raw).all():
             raise ConfigError("reference path: needs at least two finite (x, y) points")
@@ -379,22 +393,25 @@ class PolylinePath:
             windows = (curvature_window,)
         grid = np.linspace(0.0, total, math.ceil(total / spacing) + 1)
         theta = _grid_heading(pts, grid)
-        for window in windows[:-1]:
-            path = cls._smoothed(pts, nodes, grid, theta, window, search_window)
+        tries = [(window, factor) for window in windows for factor in ANCHOR_WINDOW_FACTORS]
+        for window, factor in tries[:-1]:
+            path = cls._smoothed(pts, nodes, grid, theta, window, factor * window, search_window)
             if path._follows(pts):
                 return path
-        return cls._smoothed(pts, nodes, grid, theta, windows[-1], search_window)
+        window, factor = tries[-1]
+        return cls._smoothed(pts, nodes, grid, theta, window, factor * window, search_window)
 
     @classmethod
     def _smoothed(cls, pts: np.ndarray, nodes: np.ndarray, grid: np.ndarray, theta: np.ndarray, window: float,
-                  search_window: float) -> "PolylinePath":
+                  anchor_window: float, search_window: float) -> "PolylinePath":
         """The path through ``pts`` (at arc lengths ``nodes``) from the grid headings
-        ``theta`` smoothed over ``window`` [m] (the steps 2 to 5 of the module docstring)."""
+        ``theta`` smoothed over ``window`` [m], re-anchored over ``anchor_window`` [m] (the
+        steps 2 to 5 of the module docstring)."""
         step = grid[1] - grid[0]
         heading, curvature = _savitzky_golay(theta, step, window)
         noise = _curvature_noise(pts, nodes, grid, curvature, step, window)
         x, y = _integrate_heading(heading, step, pts[0])
-        offset = _anchor(pts, nodes, grid, x, y, heading, curvature, step, ANCHOR_WINDOW_FACTOR * window)
+        offset = _anchor(pts, nodes, grid, x, y, heading, curvature, step, anchor_window)
         x, y, heading, curvature, _ = _offset_curve(x, y, heading, curvature, np.gradient(curvature, step), *offset)
         x, y, heading, curvature = _match_arc_length(pts, nodes, grid, x, y, heading, curvature)
         return cls(x, y, heading, curvature, spacing=step, curvature_window=window, curvature_noise=noise,
