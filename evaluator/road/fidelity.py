@@ -14,12 +14,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from evaluator.road.reference_path import PolylinePath
+from evaluator.road.path import PathPoint
 
 CORNER_CURVATURE = 5e-4
 """A corner is where |curvature| exceeds this [1/m] (radius below 2 km)."""
@@ -28,6 +27,21 @@ MIN_CORNER_TURN = math.radians(5.0)
 APEX_SHARE = 0.8
 """The circle is fitted to the lane points where |curvature| is at least this share of the corner's peak."""
 MIN_FIT_POINTS = 3
+
+
+class SampledPath(Protocol):
+    """What these checks read of a reference path (a
+    :class:`~evaluator.road.reference_path.PolylinePath`): its samples' arc length ``s``,
+    ``x``, ``y`` [m] and ``curvature`` [1/m] every ``spacing`` [m], and its projection."""
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    curvature: np.ndarray
+    spacing: float
+
+    def project(self, x: float, y: float, yaw: float, s_hint: float | None = None) -> PathPoint:
+        """The pose in the path frame."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +83,7 @@ def _segment_distance(px: np.ndarray, py: np.ndarray, points: np.ndarray, segmen
     return np.hypot(px - a[:, 0] - u * ab[:, 0], py - a[:, 1] - u * ab[:, 1])
 
 
-def polyline_distance(path: "PolylinePath", points: np.ndarray) -> PolylineDistance:
+def polyline_distance(path: SampledPath, points: np.ndarray) -> PolylineDistance:
     """The distances between ``path`` and the lane polyline ``points`` ((x, y) [m]) it was
     built from (route arc length = path arc length: no lateral offset)."""
     points = np.asarray(points, dtype=float)
@@ -95,7 +109,7 @@ def fit_circle_radius(points: np.ndarray) -> float:
     return math.sqrt(radius2) if radius2 > 0 and math.isfinite(radius2) else math.inf
 
 
-def corners(path: "PolylinePath", points: np.ndarray) -> list[Corner]:
+def corners(path: SampledPath, points: np.ndarray) -> list[Corner]:
     """The corners of ``path`` and circle fits on the lane ``points`` ((x, y) [m]) it was
     built from (see the module docstring)."""
     points = np.asarray(points, dtype=float)
