@@ -1,5 +1,5 @@
 """The smooth reference path on OpenStreetMap-like sparse points, a way joint and tight
-corners (issue 11 item 1, issue 14 item 3), on networks built by netconvert (tests/sparse_roads.py)."""
+corners, on networks built by netconvert (tests/sparse_roads.py)."""
 
 import dataclasses
 import math
