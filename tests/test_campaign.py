@@ -90,7 +90,9 @@ def pool_2(tmp_path_factory):
 SHIPPED = {
     # name: runs by hand = product of the axis sizes
     "quick": 2 * 3,  # scenarios x controllers
-    "paper_comparison": 3 * 9 * 3,  # controllers x (nominal + Cf and m at -40, -20, +20, +40 %) x seeds
+    # model-based controllers x (nominal + Cf and m at -40, -20, +20, +40 %) x seeds, plus the
+    # model-free pure pursuit once per seed
+    "paper_comparison": 5 * 9 * 3 + 3,
     "friction_speed": 2 * 3 * 4 * 3 * 3,  # scenarios x controllers x friction x speeds x seeds
 }
 
@@ -111,7 +113,7 @@ def test_paper_comparison_sweeps_the_papers_model_errors():
     levels = {dict(error.multipliers).get(field, 1.0) for error in campaign.axes.model_error for field in ("Cf", "m")}
     assert levels == {0.6, 0.8, 1.0, 1.2, 1.4}
     assert [s.name for s in campaign.axes.scenario] == ["paper_circuit"]
-    assert {c.controller for c in campaign.axes.controller} == {"smc", "ii", "pbc_pi"}
+    assert {c.controller for c in campaign.axes.controller} == {"smc", "ii", "pbc_pi", "lqr", "mpc", "pure_pursuit"}
 
 
 def test_friction_speed_runs_in_traffic_on_four_road_conditions():
@@ -213,7 +215,7 @@ BAD_FILES = {
     "misspelt variant key": (GOOD.replace("[smc]", "[{name: x, controler: smc}]"), "controllers[0].controler: unknown key"),
     "wrong type": (GOOD.replace("1.0", "soon"), "duration: 'soon' is not allowed; allowed: a number"),
     "unknown scenario": (GOOD.replace("[straight]", "[straigth]"), "scenarios[0]: unknown scenario 'straigth'; allowed:"),
-    "unknown controller": (GOOD.replace("[smc]", "[smc, lqr]"), "controllers[1]: unknown controller 'lqr'; allowed:"),
+    "unknown controller": (GOOD.replace("[smc]", "[smc, lqg]"), "controllers[1]: unknown controller 'lqg'; allowed:"),
     "unknown gain": (GOOD.replace("[smc]", "[{controller: smc, gains: {lambda: 2}}]"),
                      "controllers[0].gains: controller 'smc': unknown gain 'lambda'; allowed:"),
     "unknown preset": (GOOD + "vehicles: [tesla]\n", "vehicles[0]: 'tesla' is not allowed; allowed: commonroad_bmw320i"),

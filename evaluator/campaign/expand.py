@@ -23,9 +23,11 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
+from controllers.base import uses_model
+from controllers.registry import controller_class, plugin_digest
 from evaluator.campaign.axes import CASE_KEYS, EXPANSION_ORDER, Case, axis_columns
 from evaluator.campaign.campaign import Campaign
-from evaluator.campaign.values import RunSettings
+from evaluator.campaign.values import NOMINAL, ModelError, RunSettings
 from evaluator.errors import ConfigError
 
 RUN_ID_LENGTH = 12
@@ -50,8 +52,18 @@ def _scenario_data(ref: Any) -> dict[str, str]:
     return {"name": ref.name, "digest": ref.digest}
 
 
-_CASE_PARTS = tuple((axis, f"{json.dumps(axis)}:", _scenario_data if axis == "scenario" else _value_data)
-                    for axis in sorted(CASE_KEYS))
+def _controller_data(variant: Any) -> dict[str, Any]:
+    """The controller in the identity: its variant's fields and, for a controller registered by
+    a plug-in file, the file's SHA-256 (``plugin_digest``), as a scenario's files."""
+    data = dataclasses.asdict(variant)
+    digest = plugin_digest(variant.controller)
+    if digest is not None:
+        data["plugin_digest"] = digest
+    return data
+
+
+_PART_DATA = {"scenario": _scenario_data, "controller": _controller_data}
+_CASE_PARTS = tuple((axis, f"{json.dumps(axis)}:", _PART_DATA.get(axis, _value_data)) for axis in sorted(CASE_KEYS))
 """(axis, its key in the canonical text, how its value enters the identity), in key order."""
 
 
@@ -92,7 +104,8 @@ class RunSpec:
     controller_mu : friction in the controller's model [-]: the road's when known, else the
         campaign's ``assumed_mu``.
     settings : what the campaign's runs share; ``settings.limits.wall_time`` (the wall-clock
-        limit [s]) and ``settings.plugins`` are not part of the identity.
+        limit [s]) and ``settings.plugins`` are not part of the identity; the content of the
+        plug-in file that registered the controller is (``plugin_digest``).
     """
 
     case: Case
@@ -127,10 +140,17 @@ class RunSpec:
 
 
 def run_spec(case: Case, campaign: Campaign) -> RunSpec:
-    """The run of ``case`` with the campaign's shared settings."""
+    """The run of ``case`` with the campaign's shared settings. A model-free controller
+    (``uses_model`` False) always gets the nominal model, so a model-error sweep gives it one
+    run per case of the other axes (they have the same run id)."""
     known = case.mu_known and case.friction.mu is not None
+    if not uses_model(controller_class(case.controller.controller)):
+        case = dataclasses.replace(case, model_error=_NOMINAL_MODEL)
     return RunSpec(case=case if case.mu_known == known else dataclasses.replace(case, mu_known=known),
                    controller_mu=case.friction.mu if known else campaign.assumed_mu, settings=campaign.settings)
+
+
+_NOMINAL_MODEL = ModelError(NOMINAL)
 
 
 def _product(campaign: Campaign) -> list[Case]:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from controllers.registry import load_plugins
+from controllers.registry import load_plugins, resolve_plugin
 from evaluator.campaign.axes import AXES, AXIS_BY_NAME, CASE_KEYS, Axes, Case, assumed_mu, resolve_label
 from evaluator.campaign.messages import config_error
 from evaluator.campaign.campaign import Campaign, Rule
@@ -55,7 +55,7 @@ class Parser:
         return tuple(values)
 
     def campaign(self) -> Campaign:
-        plugins = tuple(self.value("plugins"))
+        plugins = self.plugins()
         self.wrapped("plugins", lambda: load_plugins(plugins))
         axes = Axes(**{axis.name: axis.parse(self, self.value(axis.key)) for axis in AXES})
         execution = self.execution(self.value("execution") or {})
@@ -94,8 +94,13 @@ class Parser:
             initial=typed(InitialOffset, self.data.get("initial", {})),
             limits=typed(RunLimits, self.data.get("limits", {}), wall_time=execution.time_limit),
             traffic_aware=self.value("traffic_aware"),
-            plugins=tuple(self.value("plugins")),
+            plugins=self.plugins(),
         )
+
+    def plugins(self) -> tuple[str, ...]:
+        """The ``plugins`` entries, ``.py`` paths made absolute (relative to the campaign file)."""
+        return tuple(self.wrapped(f"plugins[{i}]", lambda entry=entry: resolve_plugin(entry, self.file.parent))
+                     for i, entry in enumerate(self.value("plugins")))
 
     def execution(self, value: Mapping[str, Any]) -> Execution:
         mode = value.get("mode", "dask" if "scheduler" in value else "local")

@@ -209,11 +209,21 @@ class ResultStore:
                               f"{previous['schema_version']}, this one writes {RESULTS_SCHEMA_VERSION}); choose "
                               f"another --out")
         previous_hash, previous_name = previous["campaign_hash"], previous["campaign"]
-        if previous_hash != self.hash:
+        if previous_hash != self.hash and not self._same_file_other_inputs():
             raise ConfigError(f"{out}: holds a different campaign ({previous_name!r}, hash {previous_hash[:12]}; "
                               f"this one is {self.campaign.name!r}, hash {self.hash[:12]}); choose another --out "
                               f"or remove the directory")
         self._manifest = previous
+
+    def _same_file_other_inputs(self) -> bool:
+        """True when the folder's copy of the campaign file equals this campaign's file: then a
+        different hash comes from the files it refers to (a scenario's, a plug-in's), whose
+        changed runs run again while the others are reused."""
+        copy = self.out_dir / CAMPAIGN_COPY
+        try:
+            return copy.read_text(encoding="utf-8") == self.campaign.file.read_text(encoding="utf-8")
+        except OSError:
+            return False
 
     def _check_records_belong(self, out: Path) -> None:
         """A folder without a readable manifest is taken as this campaign's only when it has

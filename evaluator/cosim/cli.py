@@ -29,8 +29,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="one co-simulated run of a scenario with a controller")
     run.add_argument("scenario", help="scenario name (sumo_nets/<name>) or folder")
     run.add_argument("--controller", required=True, help="registered controller name")
-    run.add_argument("--plugin", action="append", default=[], metavar="MODULE",
-                     help="import a module that registers controllers (repeatable)")
+    run.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
+                     help="import a module or a .py file that registers controllers (repeatable)")
     run.add_argument("--speed", help="speed profile: a number [m/s] or a YAML mapping, e.g. '{type: constant, speed: 20}'")
     run.add_argument("--mu", type=float, help="uniform road friction, overriding the scenario's")
     run.add_argument("--seed", type=int, default=defaults.SEED)

@@ -1,0 +1,122 @@
+"""LQR state feedback on the lateral error model with curvature feed-forward (Rajamani,
+"Vehicle Dynamics and Control", 2nd ed., 2012, Sections 3.2-3.3).
+
+``delta = delta* - K(vx) (x - x*)``: Rajamani's ``delta = -K x + delta_ff`` (3.12) written with
+the equilibrium of :mod:`controllers.error_model` (``x* = (0, 0, -beta*, 0)``, ``delta*`` of
+Tagne (7)), since ``delta_ff = delta* - k3 beta*``; on the design model the steady state on a
+circle is then ``e = 0``, ``psi_e = -beta*`` (3.15). ``K(vx)`` minimises
+``integral(x' Q x + R delta^2) dt`` for the model at speed ``vx`` (python-control's ``lqr``),
+computed once per model and weights on :data:`SPEED_GRID` and interpolated linearly in speed.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
+from controllers.error_model import error_model
+from controllers.feedforward import pack_model, sideslip_law, steady_steer_law
+from evaluator.errors import ConfigError
+
+SPEED_GRID = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 13.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0])
+"""Speeds [m/s] where the gains are computed (below and above: the end values); denser at
+low speed, where the gains change fastest."""
+
+
+@dataclass(frozen=True)
+class LQRGains:
+    """Weights of the quadratic cost, Bryson's rule (1 / largest acceptable value squared):
+    0.1 m of lateral error, 0.5 m/s of its rate, 0.05 rad of heading error, 0.5 rad/s of its
+    rate and 0.05 rad of steering deviation from delta*. Chosen, not taken from a source."""
+
+    q_e: float = gain(100.0, "1/m^2", "weight on the lateral error e")
+    q_e_dot: float = gain(4.0, "s^2/m^2", "weight on the lateral error rate e_dot")
+    q_psi: float = gain(400.0, "1/rad^2", "weight on the heading error psi_e (from its equilibrium -beta*)")
+    q_psi_dot: float = gain(4.0, "s^2/rad^2", "weight on the heading error rate r - vx rho")
+    r_steer: float = gain(400.0, "1/rad^2", "weight on the steer deviation delta - delta*")
+
+    def __post_init__(self) -> None:
+        validate_weights("lqr", self)
+
+    def weights(self) -> tuple[np.ndarray, float]:
+        """(Q, R) of the cost."""
+        return np.diag([self.q_e, self.q_e_dot, self.q_psi, self.q_psi_dot]), self.r_steer
+
+
+def validate_weights(owner: str, gains: LQRGains) -> None:
+    """ConfigError naming controller ``owner`` unless the weights are finite, >= 0 and
+    ``r_steer`` > 0."""
+    validate_gains(owner, q_e=gains.q_e, q_e_dot=gains.q_e_dot, q_psi=gains.q_psi, q_psi_dot=gains.q_psi_dot,
+                   r_steer=gains.r_steer)
+    if gains.r_steer == 0:
+        raise ConfigError(f"controller {owner!r}: gain r_steer must be > 0")
+
+
+@functools.lru_cache(maxsize=32)
+def gain_schedule(model: ControllerModel, gains: LQRGains) -> np.ndarray:
+    """K [rad/m, rad s/m, rad/rad, rad s/rad] at each speed of :data:`SPEED_GRID`, shape (n, 4)."""
+    import control  # python-control: only when a gain schedule is first needed
+
+    q, r = gains.weights()
+    rows = []
+    for vx in SPEED_GRID:
+        a, b, _ = error_model(model, vx)
+        k, _, _ = control.lqr(a, b.reshape(4, 1), q, r)
+        rows.append(np.asarray(k).reshape(4))
+    table = np.array(rows)
+    table.flags.writeable = False
+    return table
+
+
+@njit(cache=True)
+def lqr_law(speeds: np.ndarray, table: np.ndarray, q: np.ndarray, vx: float, r: float, e: float, e_dot: float,
+            psi_e: float, rho: float, diag: np.ndarray) -> float:
+    """``delta* - K(vx) (x - x*)`` [rad]: K interpolated linearly in ``vx`` [m/s] between the
+    rows of ``table`` at ``speeds`` (clamped at the ends); ``q`` the packed model
+    (:func:`controllers.feedforward.pack_model`); measurement r [rad/s], e [m], e_dot [m/s],
+    psi_e [rad]; curvature rho [1/m]. Writes delta* and psi_e* into ``diag``."""
+    n = speeds.shape[0]
+    if vx <= speeds[0]:
+        i, u = 0, 0.0
+    elif vx >= speeds[n - 1]:
+        i, u = n - 2, 1.0
+    else:
+        i = 0
+        while speeds[i + 1] < vx:
+            i += 1
+        u = (vx - speeds[i]) / (speeds[i + 1] - speeds[i])
+    k = table[i] + u * (table[i + 1] - table[i])
+    delta_ss = steady_steer_law(q, vx, rho)  # Tagne (7)
+    psi_e_ss = -sideslip_law(q, vx, rho)  # Rajamani (3.15), Tagne (6)
+    diag[0] = delta_ss
+    diag[1] = psi_e_ss
+    return delta_ss - (k[0] * e + k[1] * e_dot + k[2] * (psi_e - psi_e_ss) + k[3] * (r - vx * rho))
+
+
+class LQR:
+    """LQR on the lateral error model, scheduled over speed, with curvature feed-forward."""
+
+    diagnostic_names = ("delta_ss", "psi_e_ss")
+
+    def __init__(self, model: ControllerModel, gains: LQRGains) -> None:
+        self.model = model
+        self.gains = gains
+        self.table = gain_schedule(model, gains)
+        self.packed_model = pack_model(model)
+        self.diagnostics = np.zeros(2)
+
+    def reset(self) -> None:
+        """No internal state."""
+
+    def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
+        m = measurement
+        steer = lqr_law(SPEED_GRID, self.table, self.packed_model, m.vx, m.yaw_rate, m.lateral_error,
+                        m.lateral_error_rate, m.heading_error, reference.curvature, self.diagnostics)
+        return SteeringCommand(steer, {"delta_ss": float(self.diagnostics[0]), "psi_e_ss": float(self.diagnostics[1])})
+
+
+NAME, CONTROLLER, GAINS = "lqr", LQR, LQRGains
