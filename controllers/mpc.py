@@ -140,14 +140,15 @@ class MPC:
         self._shape = shape
         self._steer_max = model.vehicle.steer_max
         self._rate_max = model.vehicle.steer_rate_max
-        self._solver = osqp.OSQP()
-        a0 = self._constraints(*self._discrete(10.0)[:2])
         self._lower = np.concatenate([np.zeros(nx), np.full(n, -self._steer_max),
                                       np.full(n, -self._rate_max * gains.step)])
         self._upper = -self._lower
         self._upper[:nx] = 0.0
-        self._solver.setup(P=hessian, q=np.zeros(nx + n), A=a0, l=self._lower, u=self._upper, warm_starting=True,
-                           polishing=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=20000, verbose=False)
+        self._setup = dict(P=hessian, q=np.zeros(nx + n), A=self._constraints(*self._discrete(10.0)[:2]),
+                           l=self._lower, u=self._upper, warm_starting=True, polishing=False, eps_abs=1e-6,
+                           eps_rel=1e-6, max_iter=20000, verbose=False)
+        self._osqp = osqp.OSQP
+        self._solver = None
         self._previous: np.ndarray | None = None
         self.last_solve_time = 0.0
         """Wall time of the last OSQP solve [s] (its ``info.solve_time``)."""
@@ -157,6 +158,9 @@ class MPC:
         return tuple(max(speed, 0.0) * self.gains.step * k for k in range(self.n + 1))
 
     def reset(self) -> None:
+        """A new solver (OSQP keeps its iterates and step size between solves) and no previous move."""
+        self._solver = self._osqp()
+        self._solver.setup(**self._setup)
         self._previous = None
 
     def _discrete(self, vx: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -181,6 +185,8 @@ class MPC:
         return scipy.sparse.coo_matrix((self._values(ad, bd), (self._rows, self._cols)), self._shape).tocsc()
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
+        if self._solver is None:
+            self.reset()
         n, vx = self.n, measurement.vx
         nx = n * STATE_SIZE
         rho = reference.preview.curvature
@@ -206,7 +212,7 @@ class MPC:
             shifted = np.concatenate([self._previous[STATE_SIZE:nx], self._previous[nx - STATE_SIZE:nx],
                                       self._previous[nx + 1:], self._previous[-1:]])
             self._solver.warm_start(x=shifted)
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         if result.info.status_val not in _USABLE:
             raise RuntimeError(f"controller 'mpc': OSQP {result.info.status} at t = {measurement.t:.2f} s")
         self._previous = result.x.copy()
