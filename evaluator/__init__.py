@@ -1,3 +1,21 @@
-"""lateval: an open test bench for lateral (steering) control of automated cars."""
+"""lateval: an open test bench for lateral (steering) control of automated cars.
+
+``from evaluator import simulate, load_results`` gives the Python API (:mod:`evaluator.api`,
+docs/API.md); it is imported on first use, so ``import evaluator`` stays cheap.
+"""
 
 __version__ = "0.1.0"
+
+_API = ("simulate", "load_results")
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from evaluator import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'evaluator' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shlex
@@ -16,9 +17,7 @@ from evaluator import defaults
 from evaluator.errors import ConfigError, EvaluatorError
 from evaluator.status import Status
 from evaluator.sensing.modes import SENSING_MODES
-from evaluator.validation import require_friction
 from evaluator.vehicle.model_codes import PLANT_MODELS
-from evaluator.vehicle.params import vehicle_preset
 
 FCD_FILE = "fcd.xml"
 VTYPES_FILE = "vtypes.add.xml"
@@ -29,8 +28,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="one co-simulated run of a scenario with a controller")
     run.add_argument("scenario", help="scenario name (sumo_nets/<name>) or folder")
     run.add_argument("--controller", required=True, help="registered controller name")
-    run.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
-                     help="import a module or a .py file that registers controllers (repeatable)")
+    run.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                     help="import a module that registers controllers (repeatable)")
     run.add_argument("--speed", help="speed profile: a number [m/s] or a YAML mapping, e.g. '{type: constant, speed: 20}'")
     run.add_argument("--mu", type=float, help="uniform road friction, overriding the scenario's")
     run.add_argument("--seed", type=int, default=defaults.SEED)
@@ -71,28 +70,20 @@ def parse_speed_option(text: str):
 
 def run_command(args: argparse.Namespace) -> int:
     # Imported here so that `evaluate --help` needs neither numpy, numba nor pandas.
-    from controllers.registry import load_plugins, make_gains
-    from evaluator.cosim.loop import RunConfig, run_cosim
-    from evaluator.kpi import compute_kpis, run_kpis
-    from evaluator.scenario import load_scenario
+    from evaluator.api import run_config
+    from evaluator.cosim.loop import run_cosim
     from evaluator.files import strict_json, write_atomic
+    from evaluator.kpi import compute_kpis, run_kpis
     from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 
-    scenario = load_scenario(args.scenario)
-    vehicle = vehicle_preset(args.vehicle)
-    if args.mu is not None:
-        require_friction("evaluate run", **{"--mu": args.mu})
-    load_plugins(args.plugin)
-    make_gains(args.controller)  # an unknown controller is reported before anything is written
+    config = run_config(args.scenario, args.controller, speed=args.speed, mu=args.mu, seed=args.seed,
+                        vehicle=args.vehicle, plant=args.plant, sensing=args.sensing, duration=args.duration,
+                        offset=args.offset, heading=args.heading, sumo_dt=args.sumo_dt, control_dt=args.control_dt,
+                        plant_dt=args.plant_dt, traffic_aware=args.traffic_aware, plugins=args.plugin)
+    scenario, vehicle = config.scenario, config.vehicle
     out = args.out or Path("results") / f"run_{scenario.name}_{args.controller}_{args.seed}"
-    config = RunConfig(
-        scenario=scenario, controller=args.controller, vehicle=vehicle, plant=args.plant, mu=args.mu,
-        speed=parse_speed_option(args.speed) if args.speed else None,
-        traffic_aware=args.traffic_aware, sensing=args.sensing, seed=args.seed, duration=args.duration,
-        initial_lateral_offset=args.offset, initial_heading_error=args.heading,
-        sumo_dt=args.sumo_dt, control_dt=args.control_dt, plant_dt=args.plant_dt,
-        fcd_file=(out / FCD_FILE).resolve() if args.fcd else None,
-    )
+    if args.fcd:
+        config = dataclasses.replace(config, fcd_file=(out / FCD_FILE).resolve())
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     try:

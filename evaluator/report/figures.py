@@ -153,15 +153,24 @@ def _skipped(title: str, reason: str) -> FigureEntry:
 
 
 def tracking_figure(reference: ReferenceRuns, figures_dir: Path) -> FigureEntry:
-    """Paths, lateral error and yaw-rate error over time of every controller (Tagne Fig. 9).
+    """Paths, lateral error and yaw-rate error over time of every controller (Tagne Fig. 9),
+    drawn by :func:`draw_tracking`."""
+    title = f"Paths, lateral and yaw-rate errors, {reference.scenario} (cf. Tagne Fig. 9)"
+    if not reference.runs:
+        return _skipped(title, f"no time series at the reference condition ({'; '.join(reference.absent)})")
+    path = _save(draw_tracking(reference), figures_dir, _file_name("tracking", reference.scenario))
+    return FigureEntry(title, path, _reference_caption(
+        reference, "Top: centre-of-gravity paths and the reference path; middle: lateral error "
+                   "(left of the path positive); bottom: yaw rate minus reference yaw rate."))
+
+
+def draw_tracking(reference: ReferenceRuns) -> Any:
+    """The tracking figure of ``reference``'s runs (at least one) as a matplotlib Figure.
 
     The reference path is recovered from the longest run: the foot point is the centre of
     gravity moved by ``-lateral_error`` along the path's left normal, the path heading being
     ``yaw - heading_error``.
     """
-    title = f"Paths, lateral and yaw-rate errors, {reference.scenario} (cf. Tagne Fig. 9)"
-    if not reference.runs:
-        return _skipped(title, f"no time series at the reference condition ({'; '.join(reference.absent)})")
     figure, axes = _new_figure(3, 1, (7.5, 10.0))
     path_axes, lateral_axes, yaw_axes = axes[:, 0]
     longest = max((series for _, series in reference.runs), key=len)
@@ -179,10 +188,7 @@ def tracking_figure(reference: ReferenceRuns, figures_dir: Path) -> FigureEntry:
     for panel in axes[:, 0]:
         panel.grid(alpha=0.3)
         panel.legend(fontsize="small")
-    path = _save(figure, figures_dir, _file_name("tracking", reference.scenario))
-    return FigureEntry(title, path, _reference_caption(
-        reference, "Top: centre-of-gravity paths and the reference path; middle: lateral error "
-                   "(left of the path positive); bottom: yaw rate minus reference yaw rate."))
+    return figure
 
 
 def steering_figure(reference: ReferenceRuns, figures_dir: Path) -> FigureEntry:
