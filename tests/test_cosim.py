@@ -231,7 +231,7 @@ def test_sumo_failing_to_start_and_unplaceable_ego_are_one_line_errors():
     (["run", "no_such_road", "--controller", "ii"], "no_such_road"),
     (["run", "straight", "--controller", "ii", "--control-dt", "0.015"], "not a whole multiple"),
     (["run", "straight", "--controller", "ii", "--mu", "2"], "--mu must be in (0, 1.5]"),
-    (["run", "straight", "--controller", "lqr"], "unknown controller 'lqr'"),
+    (["run", "straight", "--controller", "lqg"], "unknown controller 'lqg'"),
 ])
 def test_cli_bad_run_input_is_one_line_and_exit_2(argv, needle, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path / "out")]) == 2
