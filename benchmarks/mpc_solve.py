@@ -3,8 +3,8 @@
 Drives both controllers with the measurements of a SUMO-free run (20 m/s on a 100 m radius
 curve, 0.3 m off the path, estimated sensing) recorded once, each measurement with the preview
 the MPC asks for. Printed: median wall time of OSQP's solve alone (``info.solve_time``), of the
-whole MPC step (discretisation, update, solve) and of the LQR step, and their ratio. Target
-(issue 8): one solve at horizon 20 at most 1 ms.
+whole MPC step (discretisation, update, solve) and of the LQR step, and their ratio. Target:
+one solve at horizon 20 at most 1 ms.
 
 Run: ``.venv/bin/python benchmarks/mpc_solve.py [--steps N]``
 """
