@@ -109,7 +109,7 @@ def test_reset_clears_integrator_states(name):
 def test_registry_names_and_errors():
     assert {"ii", "pbc_pi", "smc"} <= set(controller_names())
     model = ControllerModel(SEDAN, 1.0)
-    with pytest.raises(ConfigError, match="unknown controller .lqg.; allowed: ii, lqr, mpc, pbc_pi, pure_pursuit, smc"):
+    with pytest.raises(ConfigError, match="unknown controller .lqg.; allowed: ii, lqr, mpc, pbc_pi, (.*, )?pure_pursuit, smc, stanley"):
         create_controller("lqg", model)
     with pytest.raises(ConfigError, match="K1"):
         create_controller("ii", model, {"K1": -1.0})
