@@ -11,9 +11,9 @@ _API = ("simulate", "load_results")
 
 def __getattr__(name: str):
     if name in _API:
-        from evaluator import api
+        import importlib  # by name: the package root imports nothing of its own at import time
 
-        return getattr(api, name)
+        return getattr(importlib.import_module("evaluator.api"), name)
     raise AttributeError(f"module 'evaluator' has no attribute {name!r}")
 
 

@@ -46,6 +46,22 @@ class Simulation:
         return draw_tracking(ReferenceRuns(self.scenario, "", ((row, self.timeseries),), ()))
 
 
+def parse_speed_option(text: str):
+    """``--speed``: a number is a constant speed [m/s]; anything else a YAML profile mapping."""
+    import yaml
+
+    from evaluator.speed import parse_speed_profile
+    from evaluator.yamlfile import load_yaml
+
+    try:
+        value = load_yaml(text)
+    except (yaml.YAMLError, ConfigError) as error:
+        raise ConfigError(f"--speed: not a number or a YAML mapping: {' '.join(str(error).split())}") from None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = {"type": "constant", "speed": value}
+    return parse_speed_profile(value, "--speed")
+
+
 def run_config(scenario: str, controller: str, *, speed: Any = None, mu: float | None = None,
                seed: int = defaults.SEED, vehicle: str = defaults.VEHICLE, plant: str = defaults.PLANT,
                sensing: str = defaults.SENSING, duration: float | None = None, offset: float = 0.0,
@@ -56,7 +72,6 @@ def run_config(scenario: str, controller: str, *, speed: Any = None, mu: float |
     """The :class:`~evaluator.cosim.loop.RunConfig` of ``evaluate run SCENARIO --controller
     CONTROLLER`` with these options (see :func:`simulate`); ConfigError on bad input."""
     from controllers.registry import load_plugins, make_gains
-    from evaluator.cosim.cli import parse_speed_option
     from evaluator.cosim.loop import RunConfig
     from evaluator.scenario import load_scenario
     from evaluator.sensing.modes import SENSING_MODES

@@ -5,7 +5,7 @@ import shutil
 import pytest
 import yaml
 
-from evaluator.cosim.cli import parse_speed_option
+from evaluator.api import parse_speed_option
 from evaluator.errors import ConfigError, ScenarioError
 from evaluator.scenario import load_scenario
 from evaluator.scenario.scenario import catalogue_root

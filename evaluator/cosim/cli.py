@@ -52,22 +52,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     replay.set_defaults(handler=replay_command)
 
 
-def parse_speed_option(text: str):
-    """``--speed``: a number is a constant speed [m/s]; anything else a YAML profile mapping."""
-    import yaml
-
-    from evaluator.speed import parse_speed_profile
-    from evaluator.yamlfile import load_yaml
-
-    try:
-        value = load_yaml(text)
-    except (yaml.YAMLError, ConfigError) as error:
-        raise ConfigError(f"--speed: not a number or a YAML mapping: {' '.join(str(error).split())}") from None
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = {"type": "constant", "speed": value}
-    return parse_speed_profile(value, "--speed")
-
-
 def run_command(args: argparse.Namespace) -> int:
     # Imported here so that `evaluate --help` needs neither numpy, numba nor pandas.
     from evaluator.api import run_config
