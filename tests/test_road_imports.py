@@ -70,6 +70,10 @@ def test_check_and_campaign_loading_refuse_a_route_the_ego_may_not_use(tmp_path,
     assert main(["scenario", "build", str(folder)]) == 0
     err = error_line(capsys, ["scenario", "check", str(folder), "--no-figure", "--out", str(tmp_path / "report")])
     assert "ego.route: the ego (vehicle class passenger) may not drive on lane '101_0' of edge '101'" in err
+    campaign = tmp_path / "campaign.yaml"
+    campaign.write_text("name: vip\nscenarios: [vip_only]\ncontrollers: [smc]\n")
+    err = error_line(capsys, ["validate", str(campaign)])
+    assert err.startswith(f"error: {campaign}: scenarios") and "may not drive on lane '101_0' of edge '101'" in err
 
 
 def test_shipped_raceway_corners_and_motorway_curvature():
