@@ -4,7 +4,8 @@ A trajectory is a :class:`pandas.DataFrame` with one row per controller step and
 columns in SI units (``t`` [s], ``lateral_error`` [m], ``steer`` [rad], ``ay`` [m/s^2], ...).
 Every KPI in :data:`KPIS` is a function ``(trajectory, settings) -> float``;
 :func:`compute_kpis` evaluates all of them, in registry order, after an optional evaluation
-window. The names are the ``kpis.csv`` columns; :data:`RUN_KPIS` adds the two columns taken
+window. The names are the ``kpis.csv`` columns; :data:`FAILURE_KPIS` adds the time and
+distance a failed run ran (:func:`failure_kpis`) and :data:`RUN_KPIS` the two columns taken
 from run metadata (:func:`run_kpis`).
 
 Conventions shared by all KPIs:
@@ -438,6 +439,44 @@ RUN_KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (
 )}
 """KPIs from run metadata, ``function(wall_time, simulated_duration)``; their columns follow
 those of :data:`KPIS`."""
+
+
+# --- KPIs of a failure ---------------------------------------------------------------------
+
+
+def time_to_failure(status: str, trajectory: pd.DataFrame) -> float:
+    """Simulated time from the first to the last row of a run that did not end ``ok`` [s]
+    (the time it ran before it failed); inf for an ``ok`` run, NaN without two rows."""
+    if status == "ok":
+        return math.inf
+    if len(trajectory) < 2 or "t" not in trajectory.columns:
+        return math.nan
+    t = _values(trajectory, "t")
+    return float(t[-1] - t[0])
+
+
+def distance_to_failure(status: str, trajectory: pd.DataFrame) -> float:
+    """Arc length along the reference from the first to the last row of a run that did not end
+    ``ok`` [m]; inf for an ``ok`` run, NaN without two rows or ``s``."""
+    if status == "ok":
+        return math.inf
+    if len(trajectory) < 2 or "s" not in trajectory.columns:
+        return math.nan
+    s = _values(trajectory, "s")
+    return float(s[-1] - s[0])
+
+
+FAILURE_KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (
+    KpiDef("time_to_failure", "s", "time a failed run ran (inf: ok)", time_to_failure, ("status", "t")),
+    KpiDef("distance_to_failure", "m", "distance a failed run drove (inf: ok)", distance_to_failure, ("status", "s")),
+)}
+"""KPIs of the run's status and its whole time series (not the evaluation window),
+``function(status, trajectory)``; their columns follow those of :data:`KPIS`."""
+
+
+def failure_kpis(status: str, trajectory: pd.DataFrame) -> dict[str, float]:
+    """Every KPI of :data:`FAILURE_KPIS` for a run that ended with ``status``."""
+    return {name: kpi.function(status, trajectory) for name, kpi in FAILURE_KPIS.items()}
 
 
 # --- evaluation ----------------------------------------------------------------------------

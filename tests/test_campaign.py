@@ -21,7 +21,7 @@ from evaluator.campaign.schema import load_campaign
 from evaluator.campaign.store import KPIS_CSV_COLUMNS, MANIFEST_FILE, RUNS_DIR, TIMING_COLUMNS
 from evaluator.cli import main
 from evaluator.cosim.loop import STATUSES
-from evaluator.kpi import KPIS, RUN_KPIS
+from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS
 from evaluator.scenario import load_scenario
 from evaluator.trajectory import read_timeseries
 
@@ -288,7 +288,7 @@ def test_outputs_follow_the_contract(local_1):
     specs = expand(load_campaign(local_1 / "campaign.yaml"))
     kpis = pd.read_csv(local_1 / "kpis.csv")
     assert tuple(kpis.columns) == KPIS_CSV_COLUMNS
-    assert KPIS_CSV_COLUMNS[-len(KPIS) - len(RUN_KPIS):] == (*KPIS, *RUN_KPIS)
+    assert KPIS_CSV_COLUMNS[-len(KPIS) - len(FAILURE_KPIS) - len(RUN_KPIS):] == (*KPIS, *FAILURE_KPIS, *RUN_KPIS)
     assert list(kpis["run_id"]) == [spec.run_id for spec in specs]
     assert set(kpis["status"]) <= set(STATUSES) - {"error"}, kpis[["controller", "status", "message"]]
     assert (kpis["max_abs_lateral_error"] >= 0.2 - 1e-9).all()  # the 0.2 m start offset

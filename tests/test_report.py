@@ -14,7 +14,7 @@ import pytest
 from scipy import stats
 
 from evaluator.cosim.loop import COSIM_COLUMNS
-from evaluator.kpi import KPIS, RUN_KPIS, KpiSettings, compute_kpis
+from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS, KpiSettings, compute_kpis, failure_kpis
 from evaluator.report import ReportError, build_report
 from evaluator.report.claims import FAILS, HOLDS, UNCHECKED, paper_claims
 from evaluator.report.results import AXES, load_results
@@ -78,15 +78,15 @@ def write_campaign(out, runs, model_errors, friction=None, name="synthetic"):
     rows = []
     for number, (axes, seed, status, shape, overrides) in enumerate(runs):
         run_id = f"run{number:03d}"
-        kpis = {kpi: math.nan for kpi in KPIS}
+        kpis = {kpi: math.nan for kpi in (*KPIS, *FAILURE_KPIS)}
         if shape is not None:
             computed, content = saved_run(tuple(sorted(shape.items())))
-            kpis = dict(computed)
+            kpis = {**computed, **failure_kpis(status, series(**shape))}
             (out / "timeseries" / f"{run_id}.parquet").write_bytes(content)
         kpis.update(wall_time=1.0, real_time_factor=DURATION, **overrides)
         rows.append({"run_id": run_id, **AXIS_DEFAULTS, **axes, "seed": seed, "status": status,
                      "message": "" if status == "ok" else f"{status} at t=3.0", "sim_time": DURATION, **kpis})
-    columns = ["run_id", *AXES, "seed", "status", "message", "sim_time", *KPIS, *RUN_KPIS]
+    columns = ["run_id", *AXES, "seed", "status", "message", "sim_time", *KPIS, *FAILURE_KPIS, *RUN_KPIS]
     pd.DataFrame(rows)[columns].to_csv(out / "kpis.csv", index=False)
     manifest = {"campaign": name, "campaign_hash": "abc123", "model_errors": model_errors,
                 "friction": friction or {"dry": 1.0}, "versions": {"lateval": "0.1.0", "sumo": "1.28.0"},
@@ -208,7 +208,7 @@ def test_failed_runs_count_in_success_rate_and_status_table(grid_dir):
     assert cell["success_rate"] == pytest.approx(2 / 3)
     assert cell["max_abs_lateral_error_n"] == 2
     text = (grid_dir / "summary.md").read_text()
-    assert "[2/3 ok]" in text and "| ii | 11 | 1 | 0 | 0 | 0 | 0 | 0 | 12 |" in text
+    assert "[2/3 ok; †" in text and "| ii | 11 | 1 | 0 | 0 | 0 | 0 | 0 | 12 |" in text
     # frictions follow the manifest's order (wet first), not the alphabet
     assert summary["friction"].tolist().index("wet") < summary["friction"].tolist().index("dry")
 
@@ -363,3 +363,36 @@ def test_malformed_kpis_name_the_file(tmp_path, column, value, message):
 def test_importing_the_report_does_not_import_matplotlib():
     code = "import sys, evaluator.report; assert 'matplotlib' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_campaign_where_most_runs_fail_still_compares_controllers(tmp_path):
+    # Per controller 4 seeds, 3 of which collide after 10, 20 and 30 s of tracking (the time
+    # series cut there); smc tracks with 0.05 m bumps, ii with 0.02 m: the failed runs' own
+    # KPIs must keep them apart, with their time and distance to failure.
+    runs, ran = [], {1: 10.0, 2: 20.0, 3: 30.0}
+    for controller, amplitude in (("smc", 0.05), ("ii", 0.02)):
+        for seed in range(4):
+            status = "collision" if seed in ran else "ok"
+            overrides = {"time_to_failure": ran[seed], "distance_to_failure": 25.0 * ran[seed]} if seed in ran else {}
+            runs.append(({"controller": controller}, seed, status, {"amplitude": amplitude * (1 + 0.1 * seed)},
+                         overrides))
+    out = write_campaign(tmp_path / "out", runs, {"nominal": {}})
+    build_report(out)
+    summary = read_summary(out).set_index("controller")
+    kpis = pd.read_csv(out / "kpis.csv")
+    for controller in ("smc", "ii"):
+        failed = kpis[(kpis.controller == controller) & (kpis.status != "ok")]
+        cell = summary.loc[controller]
+        assert (cell["n_ok"], cell["n_failed"], cell["n_collision"]) == (1, 3, 3)
+        assert cell["max_abs_lateral_error_failed_mean"] == pytest.approx(failed.max_abs_lateral_error.mean(), rel=1e-12)
+        assert cell["max_abs_lateral_error_failed_n"] == 3
+        assert cell["time_to_failure_failed_mean"] == pytest.approx(20.0)
+        assert cell["distance_to_failure_failed_mean"] == pytest.approx(500.0)
+        assert cell["time_to_failure_mean"] == math.inf  # the ok run never failed
+    smc, ii = (summary.loc[name, "max_abs_lateral_error_failed_mean"] for name in ("smc", "ii"))
+    assert smc == pytest.approx(0.05 * 1.2) and ii == pytest.approx(0.02 * 1.2)  # means of 1.1, 1.2, 1.3
+    text = (out / "summary.md").read_text()
+    assert "[1/4 ok; †0.06 over 20 s]" in text and "[1/4 ok; †0.024 over 20 s]" in text
+    assert "| smc † | 3 | 3 collision | 0.06 |" in text and "| 20 | 500 |" in text
+    assert "†: mean over the cell's runs that did not end ok" in text
+    assert r"\dag{}" in (out / "summary.tex").read_text()

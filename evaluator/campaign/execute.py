@@ -23,7 +23,7 @@ from evaluator.campaign.axes import AXES
 from evaluator.campaign.expand import RunSpec
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.errors import one_line
-from evaluator.kpi import KPIS, compute_kpis, run_kpis
+from evaluator.kpi import FAILURE_KPIS, KPIS, compute_kpis, failure_kpis, run_kpis
 from evaluator.status import Status
 from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 from evaluator.vehicle.params import vehicle_preset, with_model_error
@@ -58,7 +58,7 @@ def error_row(spec: RunSpec, message: str, wall_time: float, status: str = Statu
     """The row of a run that ended (``error``, or ``timeout`` when its worker was stopped)
     before it produced results."""
     return {"run_id": spec.run_id, **spec.axes(), "status": status, "message": message, "sim_time": math.nan,
-            **{name: math.nan for name in KPIS}, **run_kpis(wall_time, math.nan)}
+            **{name: math.nan for name in (*KPIS, *FAILURE_KPIS)}, **run_kpis(wall_time, math.nan)}
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,8 @@ class Executed:
 def execute_run(spec: RunSpec, out_dir: str | Path) -> Executed:
     """Run ``spec``, save its time series under ``out_dir`` and return its row: ``run_id``,
     the axes, ``status``, ``message``, ``sim_time`` [s], the KPIs of :data:`evaluator.kpi.KPIS`
-    over the evaluation window, ``wall_time`` [s] and ``real_time_factor`` [-]. Never raises
+    over the evaluation window, the time and distance to failure (:data:`evaluator.kpi.FAILURE_KPIS`,
+    over the whole run), ``wall_time`` [s] and ``real_time_factor`` [-]. Never raises
     for a failing run (status ``error``, with its traceback); raises
     :class:`evaluator.files.WriteError` when the time series cannot be written."""
     started = time.perf_counter()
@@ -88,5 +89,6 @@ def execute_run(spec: RunSpec, out_dir: str | Path) -> Executed:
     digest = write_timeseries(result.timeseries, timeseries_path(out_dir, spec.run_id))
     message = " ".join(result.message.split())
     return Executed({"run_id": spec.run_id, **spec.axes(), "status": result.status, "message": message,
-                     "sim_time": result.sim_time, **kpis, **run_kpis(result.wall_time, result.sim_time)}, digest,
+                     "sim_time": result.sim_time, **kpis, **failure_kpis(result.status, result.timeseries),
+                     **run_kpis(result.wall_time, result.sim_time)}, digest,
                     result.traceback)

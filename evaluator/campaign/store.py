@@ -44,7 +44,7 @@ from evaluator.campaign.lock import LOCK_FILE
 from evaluator.campaign.values import axis_label
 from evaluator.errors import ConfigError
 from evaluator.files import TEMPORARY_SUFFIX, make_folder, strict_json, write_atomic
-from evaluator.kpi import KPIS, RUN_KPIS
+from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS
 from evaluator.trajectory import file_digest
 
 RESULTS_SCHEMA_VERSION = 2
@@ -54,7 +54,7 @@ MANIFEST_FILE = "manifest.json"
 KPIS_FILE = "kpis.csv"
 RUNS_DIR = "runs"
 CAMPAIGN_COPY = "campaign.yaml"
-KPIS_CSV_COLUMNS = ("run_id", *AXIS_COLUMNS, "status", "message", "sim_time", *KPIS, *RUN_KPIS)
+KPIS_CSV_COLUMNS = ("run_id", *AXIS_COLUMNS, "status", "message", "sim_time", *KPIS, *FAILURE_KPIS, *RUN_KPIS)
 """The columns of ``kpis.csv``, in order (documented in docs/CAMPAIGN.md)."""
 TIMING_COLUMNS = tuple(name for name, kpi in {**KPIS, **RUN_KPIS}.items() if kpi.wall_clock)
 """Columns that measure wall-clock time: the only ones that differ between identical runs."""
@@ -279,7 +279,7 @@ class ResultStore:
             "axes": axes,
             "kpi_settings": settings.kpi.record(),
             "evaluation_window": None if settings.evaluation_window is None else list(settings.evaluation_window),
-            "kpi_units": {name: kpi.unit for name, kpi in {**KPIS, **RUN_KPIS}.items()},
+            "kpi_units": {name: kpi.unit for name, kpi in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}.items()},
             "rates": dataclasses.asdict(settings.rates),
             "initial": dataclasses.asdict(settings.initial),
             "limits": dataclasses.asdict(settings.limits),

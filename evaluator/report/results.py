@@ -2,7 +2,7 @@
 
 The directory (written by the campaign runner) holds ``kpis.csv`` (one row per run: ``run_id``,
 the axis columns :data:`AXES` and ``seed``, ``status``, ``message``, ``sim_time``, the KPI
-columns of :data:`evaluator.kpi.KPIS` and :data:`evaluator.kpi.RUN_KPIS`), ``manifest.json``
+columns of :data:`evaluator.kpi.KPIS`, :data:`evaluator.kpi.FAILURE_KPIS` and :data:`evaluator.kpi.RUN_KPIS`), ``manifest.json``
 and ``timeseries/<run_id>.parquet``. Axis values are kept as the strings of ``kpis.csv`` (``mu``
 is empty when the scenario's own friction applies) so that grouping never meets NaN; the
 report orders them with :meth:`CampaignResults.order`, never by file order, so a report does
@@ -23,7 +23,7 @@ import pandas as pd
 from evaluator.campaign.axes import AXIS_COLUMNS, SORT_COLUMNS
 from evaluator.status import STATUSES
 from evaluator.errors import EvaluatorError, one_line
-from evaluator.kpi import KPIS, RUN_KPIS
+from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS
 from evaluator.trajectory import TIMESERIES_SUFFIX, read_timeseries
 
 AXES = tuple(column for column in AXIS_COLUMNS if column != "seed")
@@ -33,7 +33,7 @@ SORT_AXES = tuple(column for column in SORT_COLUMNS if column != "seed")
 """The axes in the order runs and cells are sorted by (the expansion order, so a condition's
 controllers sit together)."""
 
-KPI_COLUMNS = tuple(KPIS) + tuple(RUN_KPIS)
+KPI_COLUMNS = tuple(KPIS) + tuple(FAILURE_KPIS) + tuple(RUN_KPIS)
 """The KPI columns of ``kpis.csv``, in file order."""
 
 MANIFEST_KEYS = ("campaign", "campaign_hash", "model_errors", "friction", "versions", "start", "end",

@@ -5,7 +5,11 @@ the seed); its runs differ only by seed. Per cell and KPI the summary holds the 
 runs with status ``ok`` whose value is finite, the half-width of the 95 % Student-t
 confidence interval of that mean (``n - 1`` degrees of freedom, from two finite values on), the
 number of finite values, and the degradation ratio: the cell's mean over the mean of the cell
-with the same controller and other axes but the nominal model error.
+with the same controller and other axes but the nominal model error. The runs of a cell that
+did not end ``ok`` are summarised beside them: the mean and count of each KPI over those runs,
+each computed over the time the run ran (``<kpi>_failed_mean``, ``<kpi>_failed_n``), so that
+the time and distance to failure and the tracking up to it still compare controllers when most
+runs fail; the tables mark these values with a dagger.
 """
 
 from __future__ import annotations
@@ -28,8 +32,11 @@ CONFIDENCE = 0.95
 STAT_SUFFIXES = ("mean", "ci95", "n", "ratio")
 """Per KPI, the summary columns ``<kpi>_<suffix>``."""
 
-SUMMARY_COLUMNS = (*AXES, "runs", *(f"n_{status}" for status in STATUSES), "success_rate",
-                   *(f"{kpi}_{suffix}" for kpi in KPI_COLUMNS for suffix in STAT_SUFFIXES))
+FAILED_SUFFIXES = ("failed_mean", "failed_n")
+"""Per KPI, the summary columns over the runs that did not end ok."""
+
+SUMMARY_COLUMNS = (*AXES, "runs", *(f"n_{status}" for status in STATUSES), "n_failed", "success_rate",
+                   *(f"{kpi}_{suffix}" for kpi in KPI_COLUMNS for suffix in STAT_SUFFIXES + FAILED_SUFFIXES))
 """The columns of ``summary.csv``, in order."""
 
 MAIN_KPIS = {
@@ -49,12 +56,15 @@ RATIO_KPIS = ("max_abs_lateral_error", "rms_lateral_error")
 DISPLAY_AXES = tuple(axis for axis in SORT_AXES if axis != "mu")
 """Axes shown in tables (the friction label carries its mu)."""
 
+FAILED_MARK = "†"
+"""Marks a value over the runs that did not end ok (each up to its failure)."""
+
 FAILED_RUNS_LISTED = 20
 """How many failed runs ``summary.md`` lists (``kpis.csv`` has them all)."""
 
 FOOTNOTES = (
     "Values are over the runs with status ok of each cell (a cell is one value of every axis; its "
-    "runs differ only by seed); failed runs count only in the success rate and the status table. "
+    "runs differ only by seed); the runs that did not end ok are summarised beside them (marked †). "
     "`[k/n ok]` marks a cell where only k of its n runs ended ok; n/a: no value.",
     "`a ± b`: mean over seeds ± half-width of the 95 % Student-t confidence interval (n - 1 degrees "
     "of freedom), shown when a cell has two or more finite values; a single value is shown alone.",
@@ -63,6 +73,10 @@ FOOTNOTES = (
     "leader) and NaN that it could not be computed; `(n=k)` marks a cell where only k of its ok runs "
     "gave a finite value, and a cell whose values are all inf shows inf. summary.csv gives the count "
     "in `<kpi>_n`.",
+    "†: mean over the cell's runs that did not end ok, each KPI computed over the time the run ran "
+    "before it failed (`over T s`: the mean time to failure). A run that failed early had less "
+    "time to build up errors, so compare † values with each other (which controller tracked better "
+    "and longer before failing) rather than with ok values.",
     "`× nominal`: degradation ratio, the cell's mean over the mean of the same controller and other "
     "axes with the nominal model error (ratio of means).",
 )
@@ -97,9 +111,12 @@ def summarize(results: CampaignResults) -> pd.DataFrame:
         row["runs"] = len(group)
         for status in STATUSES:
             row[f"n_{status}"] = int((group["status"] == status).sum())
+        failed = group[group["status"] != "ok"]
+        row["n_failed"] = len(failed)
         row["success_rate"] = len(ok) / len(group)
         for kpi in KPI_COLUMNS:
             row[f"{kpi}_mean"], row[f"{kpi}_ci95"], row[f"{kpi}_n"] = kpi_statistics(ok[kpi].to_numpy())
+            row[f"{kpi}_failed_mean"], _, row[f"{kpi}_failed_n"] = kpi_statistics(failed[kpi].to_numpy())
         rows.append(row)
     summary = pd.DataFrame(rows)
     reference = _nominal_positions(results, summary)
@@ -170,29 +187,51 @@ def comparison_table(results: CampaignResults, summary: pd.DataFrame) -> Table:
         ratio = cell["max_abs_lateral_error_ratio"]
         if _ratio_shown(results) and not results.model_errors[cell["model_error"]].nominal and not math.isnan(ratio):
             text += f" (×{format_number(ratio)})"
-        if cell["n_ok"] < cell["runs"]:
-            text += f" [{cell['n_ok']}/{cell['runs']} ok]"
+        if cell["n_failed"]:
+            failed = _failed_text(cell, "max_abs_lateral_error")
+            text = f"{text} [{cell['n_ok']}/{cell['runs']} ok; {failed}]" if cell["n_ok"] else \
+                f"{failed} [0/{cell['runs']} ok]"
         conditions.setdefault(labels, {})[cell["controller"]] = text
     rows = tuple(labels + tuple(cells.get(name, "—") for name in controllers) for labels, cells in conditions.items())
     return Table(header, rows, (False,) * max(len(axes), 1) + (True,) * len(controllers))
 
 
+def _failed_text(cell: Mapping[str, Any], kpi: str) -> str:
+    """``†value over T s``: a KPI's mean over the cell's failed runs and their mean time to failure."""
+    return (f"{FAILED_MARK}{format_number(cell[f'{kpi}_failed_mean'])} over "
+            f"{format_number(cell['time_to_failure_failed_mean'])} s")
+
+
+def _statuses_text(cell: Mapping[str, Any]) -> str:
+    """The statuses of a cell's failed runs, e.g. ``3 collision, 1 left_road``."""
+    return ", ".join(f"{cell[f'n_{status}']} {status}" for status in STATUSES if status != "ok" and cell[f"n_{status}"])
+
+
 def kpi_table(results: CampaignResults, summary: pd.DataFrame) -> Table:
     """The main KPIs of every cell: conditions, controller, runs, success rate, the KPIs of
-    :data:`MAIN_KPIS` (mean ± CI) and the degradation ratios of :data:`RATIO_KPIS`."""
+    :data:`MAIN_KPIS` (mean ± CI), the degradation ratios of :data:`RATIO_KPIS` and the
+    mean time and distance to failure. A cell with failed runs gets a second row, its
+    controller marked †, with those runs' means (each over the time the run ran) and statuses."""
     axes = (*condition_axes(results), "controller")
     ratios = RATIO_KPIS if _ratio_shown(results) else ()
     header = (*axes, "runs", "success", *(f"{label} [{_unit(kpi)}]" for kpi, label in MAIN_KPIS.items()),
-              *(f"{MAIN_KPIS[kpi]} × nominal" for kpi in ratios))
+              *(f"{MAIN_KPIS[kpi]} × nominal" for kpi in ratios), "time to failure [s]", "distance to failure [m]")
     rows = []
     for _, cell in summary.iterrows():
-        rows.append((
-            *(results.label(axis, cell[axis]) for axis in axes),
-            str(cell["runs"]), f"{100.0 * cell['success_rate']:.0f} %",
-            *(format_stat(cell[f"{kpi}_mean"], cell[f"{kpi}_ci95"], cell[f"{kpi}_n"], cell["n_ok"])
-              for kpi in MAIN_KPIS),
-            *(format_number(cell[f"{kpi}_ratio"]) for kpi in ratios),
-        ))
+        labels = tuple(results.label(axis, cell[axis]) for axis in axes)
+        if cell["n_ok"]:
+            rows.append((
+                *labels, str(cell["n_ok"]), f"{100.0 * cell['success_rate']:.0f} %",
+                *(format_stat(cell[f"{kpi}_mean"], cell[f"{kpi}_ci95"], cell[f"{kpi}_n"], cell["n_ok"])
+                  for kpi in MAIN_KPIS),
+                *(format_number(cell[f"{kpi}_ratio"]) for kpi in ratios), "—", "—",
+            ))
+        if cell["n_failed"]:
+            rows.append((
+                *labels[:-1], f"{labels[-1]} {FAILED_MARK}", str(cell["n_failed"]), _statuses_text(cell),
+                *(format_number(cell[f"{kpi}_failed_mean"]) for kpi in MAIN_KPIS), *("—" for _ in ratios),
+                format_number(cell["time_to_failure_failed_mean"]), format_number(cell["distance_to_failure_failed_mean"]),
+            ))
     return Table(header, tuple(rows), (False,) * len(axes) + (True,) * (len(header) - len(axes)))
 
 
@@ -213,8 +252,10 @@ def failed_runs_table(results: CampaignResults) -> Table | None:
     if failed.empty:
         return None
     rows = tuple((run["run_id"], run["controller"], condition_text(results, run) or "—", str(run["seed"]),
-                  run["status"], run["message"]) for _, run in failed.iterrows())
-    return Table(("run", "controller", "condition", "seed", "status", "message"), rows, (False,) * 6)
+                  run["status"], format_number(run["time_to_failure"]), format_number(run["distance_to_failure"]),
+                  format_number(run["max_abs_lateral_error"]), run["message"]) for _, run in failed.iterrows())
+    return Table(("run", "controller", "condition", "seed", "status", "ran [s]", "drove [m]", "max |e| [m]", "message"),
+                 rows, (False,) * 5 + (True,) * 3 + (False,))
 
 
 def summary_markdown(results: CampaignResults, summary: pd.DataFrame) -> str:
@@ -239,8 +280,10 @@ def summary_markdown(results: CampaignResults, summary: pd.DataFrame) -> str:
 
 
 def _notes(results: CampaignResults) -> tuple[str, ...]:
-    """The :data:`FOOTNOTES` that apply (the last one only with a degradation-ratio column)."""
-    return FOOTNOTES if _ratio_shown(results) else FOOTNOTES[:-1]
+    """The :data:`FOOTNOTES` that apply (the † note only with failed runs, the last one only
+    with a degradation-ratio column)."""
+    failed = bool((results.runs["status"] != "ok").any())
+    return FOOTNOTES[:3] + FOOTNOTES[3:4] * failed + FOOTNOTES[4:] * _ratio_shown(results)
 
 
 def summary_latex(results: CampaignResults, summary: pd.DataFrame) -> str:

@@ -9,7 +9,7 @@ LATEX_SPECIAL = {
     "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
     "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}", "|": r"\textbar{}",
     "<": r"\textless{}", ">": r"\textgreater{}", "±": r"$\pm$", "×": r"$\times$", "≥": r"$\geq$",
-    "≤": r"$\leq$", "–": "--", "—": "---",
+    "≤": r"$\leq$", "–": "--", "—": "---", "†": r"\dag{}",
 }
 """Characters with a meaning in LaTeX text mode (or outside ASCII) and what stands for them."""
 
