@@ -444,26 +444,27 @@ those of :data:`KPIS`."""
 # --- KPIs of a failure ---------------------------------------------------------------------
 
 
-def time_to_failure(status: str, trajectory: pd.DataFrame) -> float:
-    """Simulated time from the first to the last row of a run that did not end ``ok`` [s]
-    (the time it ran before it failed); inf for an ``ok`` run, NaN without two rows."""
+def _span_until_failure(status: str, trajectory: pd.DataFrame, column: str) -> float:
+    """Last minus first value of ``column`` for a run that did not end ``ok``; inf for an
+    ``ok`` run, NaN without two rows or the column."""
     if status == "ok":
         return math.inf
-    if len(trajectory) < 2 or "t" not in trajectory.columns:
+    if len(trajectory) < 2 or column not in trajectory.columns:
         return math.nan
-    t = _values(trajectory, "t")
-    return float(t[-1] - t[0])
+    values = _values(trajectory, column)
+    return float(values[-1] - values[0])
+
+
+def time_to_failure(status: str, trajectory: pd.DataFrame) -> float:
+    """Simulated time a run that did not end ``ok`` ran, first to last row [s]; inf for an
+    ``ok`` run, NaN without two rows."""
+    return _span_until_failure(status, trajectory, "t")
 
 
 def distance_to_failure(status: str, trajectory: pd.DataFrame) -> float:
-    """Arc length along the reference from the first to the last row of a run that did not end
-    ``ok`` [m]; inf for an ``ok`` run, NaN without two rows or ``s``."""
-    if status == "ok":
-        return math.inf
-    if len(trajectory) < 2 or "s" not in trajectory.columns:
-        return math.nan
-    s = _values(trajectory, "s")
-    return float(s[-1] - s[0])
+    """Arc length along the reference a run that did not end ``ok`` drove, first to last row
+    [m]; inf for an ``ok`` run, NaN without two rows or ``s``."""
+    return _span_until_failure(status, trajectory, "s")
 
 
 FAILURE_KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (

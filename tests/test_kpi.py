@@ -11,7 +11,7 @@ from hypothesis import given, settings, strategies as st
 from scipy import signal
 
 from evaluator.errors import ConfigError
-from evaluator.kpi import KPIS, RUN_KPIS, KpiSettings, apply_window, compute_kpis, run_kpis
+from evaluator.kpi import KPIS, RUN_KPIS, KpiSettings, apply_window, compute_kpis, failure_kpis, run_kpis
 
 DEFAULTS = KpiSettings()
 SUMO_COLUMNS = ("gap_leader", "ttc", "lane_departure", "collision")
@@ -342,3 +342,11 @@ def test_longitudinal_kpis_against_hand_computed_values():
     assert result["max_abs_longitudinal_acceleration"] == pytest.approx(2.4)
     assert result["max_friction_utilisation"] == pytest.approx(3.0 / (0.5 * 9.81))
     assert result["max_abs_longitudinal_jerk"] == pytest.approx(24.0)
+
+
+def test_time_and_distance_to_failure():
+    t = np.arange(2.0, 12.0, 0.5)
+    run = trajectory(t, s=100.0 + 15.0 * (t - 2.0))
+    assert failure_kpis("collision", run) == {"time_to_failure": 9.5, "distance_to_failure": 142.5}
+    assert failure_kpis("ok", run) == {"time_to_failure": math.inf, "distance_to_failure": math.inf}
+    assert all(math.isnan(value) for value in failure_kpis("error", trajectory([0.0])).values())
