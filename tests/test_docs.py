@@ -7,7 +7,7 @@ from pathlib import Path
 from controllers.registry import controller_names, gains_class
 from evaluator.campaign.store import KPIS_CSV_COLUMNS
 from evaluator.cosim.loop import COSIM_COLUMNS
-from evaluator.kpi import KPIS, RUN_KPIS
+from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS
 from evaluator.trajectory import BASE_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,8 +28,8 @@ def test_the_kpis_csv_table_lists_the_columns_and_units_of_the_code():
     rows = table_after(ROOT / "docs" / "CAMPAIGN.md", "### `kpis.csv`")
     assert [name for names, _ in rows for name in names] == list(KPIS_CSV_COLUMNS)
     units = {names[0]: unit.replace("²", "^2").replace("³", "^3") for names, unit in rows}
-    assert {name: units[name] for name in {**KPIS, **RUN_KPIS}} == {
-        name: kpi.unit for name, kpi in {**KPIS, **RUN_KPIS}.items()}
+    assert {name: units[name] for name in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}} == {
+        name: kpi.unit for name, kpi in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}.items()}
 
 
 def test_the_readme_time_series_tables_list_the_codes_columns():
@@ -40,7 +40,7 @@ def test_the_readme_time_series_tables_list_the_codes_columns():
 
 
 def test_every_kpi_has_a_unit():
-    assert all(kpi.unit.strip() for kpi in {**KPIS, **RUN_KPIS}.values())
+    assert all(kpi.unit.strip() for kpi in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}.values())
 
 
 def test_every_gain_of_a_shipped_controller_has_a_unit_and_a_meaning():
