@@ -32,11 +32,13 @@ MIN_FIT_POINTS = 3
 class SampledPath(Protocol):
     """What these checks read of a reference path (a
     :class:`~evaluator.road.reference_path.PolylinePath`): its samples' arc length ``s``,
-    ``x``, ``y`` [m] and ``curvature`` [1/m] every ``spacing`` [m], and its projection."""
+    ``x``, ``y`` [m], (unwrapped) ``heading`` [rad] and ``curvature`` [1/m] every ``spacing``
+    [m], and its projection."""
 
     s: np.ndarray
     x: np.ndarray
     y: np.ndarray
+    heading: np.ndarray
     curvature: np.ndarray
     spacing: float
 
@@ -81,6 +83,16 @@ def _segment_distance(px: np.ndarray, py: np.ndarray, points: np.ndarray, segmen
     length2 = np.maximum((ab ** 2).sum(axis=1), 1e-12)
     u = np.clip(((px - a[:, 0]) * ab[:, 0] + (py - a[:, 1]) * ab[:, 1]) / length2, 0.0, 1.0)
     return np.hypot(px - a[:, 0] - u * ab[:, 0], py - a[:, 1] - u * ab[:, 1])
+
+
+def point_distances(path: SampledPath, points: np.ndarray) -> np.ndarray:
+    """Distance [m] of every lane point from ``path`` along the path's normal at the point's
+    route arc length (where a path built from these points has the point's foot)."""
+    points = np.asarray(points, dtype=float)
+    nodes = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
+    heading = np.interp(nodes, path.s, path.heading)
+    return np.abs((points[:, 1] - np.interp(nodes, path.s, path.y)) * np.cos(heading)
+                  - (points[:, 0] - np.interp(nodes, path.s, path.x)) * np.sin(heading))
 
 
 def polyline_distance(path: SampledPath, points: np.ndarray) -> PolylineDistance:

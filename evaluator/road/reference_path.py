@@ -233,7 +233,7 @@ def _anchor(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x: np.ndarr
         length = len(grid) - (1 - len(grid) % 2)
     if length < 3:
         return raw, np.gradient(raw, step), np.zeros_like(raw)
-    d, d1, d2 = (savgol_filter(raw, length, 2, deriv=k, delta=step, mode="interp") for k in range(3))
+    d, d1, d2 = (savgol_filter(raw, length, 2, deriv=k, delta=step, mode="nearest") for k in range(3))
     # Pin both ends to their points: blend the end errors out over the window (quintic smoothstep).
     span = min(window, grid[-1])
     for error, u, sign in ((raw[0] - d[0], grid / span, 1.0), (raw[-1] - d[-1], (grid[-1] - grid) / span, -1.0)):
@@ -394,35 +394,35 @@ class PolylinePath:
         grid = np.linspace(0.0, total, math.ceil(total / spacing) + 1)
         theta = _grid_heading(pts, grid)
         tries = [(window, factor) for window in windows for factor in ANCHOR_WINDOW_FACTORS]
-        for window, factor in tries[:-1]:
+        for window, factor in tries:
             path = cls._smoothed(pts, nodes, grid, theta, window, factor * window, search_window)
-            if path._follows(pts):
-                return path
-        window, factor = tries[-1]
-        return cls._smoothed(pts, nodes, grid, theta, window, factor * window, search_window)
+            if (window, factor) == tries[-1] or path._follows(pts):
+                break
+        step = grid[1] - grid[0]
+        _, curvature = _savitzky_golay(theta, step, window)
+        path.curvature_noise = _curvature_noise(pts, nodes, grid, curvature, step, window)
+        return path
 
     @classmethod
     def _smoothed(cls, pts: np.ndarray, nodes: np.ndarray, grid: np.ndarray, theta: np.ndarray, window: float,
                   anchor_window: float, search_window: float) -> "PolylinePath":
         """The path through ``pts`` (at arc lengths ``nodes``) from the grid headings
         ``theta`` smoothed over ``window`` [m], re-anchored over ``anchor_window`` [m] (the
-        steps 2 to 5 of the module docstring)."""
+        steps 2 to 5 of the module docstring), without its noise estimate."""
         step = grid[1] - grid[0]
         heading, curvature = _savitzky_golay(theta, step, window)
-        noise = _curvature_noise(pts, nodes, grid, curvature, step, window)
         x, y = _integrate_heading(heading, step, pts[0])
         offset = _anchor(pts, nodes, grid, x, y, heading, curvature, step, anchor_window)
         x, y, heading, curvature, _ = _offset_curve(x, y, heading, curvature, np.gradient(curvature, step), *offset)
         x, y, heading, curvature = _match_arc_length(pts, nodes, grid, x, y, heading, curvature)
-        return cls(x, y, heading, curvature, spacing=step, curvature_window=window, curvature_noise=noise,
-                   search_window=search_window)
+        return cls(x, y, heading, curvature, spacing=step, curvature_window=window, search_window=search_window)
 
     def _follows(self, points: np.ndarray) -> bool:
         """Whether every lane point lies within POINT_TOLERANCE of the path and no corner's
         radius exceeds the circle fit on its lane points by more than CORNER_TOLERANCE."""
-        from evaluator.road.fidelity import corners, polyline_distance
+        from evaluator.road.fidelity import corners, point_distances
 
-        if polyline_distance(self, points).points_max > POINT_TOLERANCE:
+        if point_distances(self, points).max() > POINT_TOLERANCE:
             return False
         return all(not math.isfinite(c.fit_radius) or c.radius <= (1.0 + CORNER_TOLERANCE) * c.fit_radius
                    for c in corners(self, points))
