@@ -6,10 +6,12 @@ executions go through :func:`evaluator.campaign.runner.run_campaign` (``--jobs 1
 this process, ``--jobs 2`` on a pool of two worker processes, their start-up
 included), each into a fresh output directory; the report is not built. Printed: the wall
 time of each, the throughput in runs per minute and the ratio (target: at least 1.8
-on 2 cores). The two ``kpis.csv`` files are also compared without their timing columns.
+on 2 cores); with ``--dask`` also the same campaign on a Dask ``LocalCluster`` of two
+workers (``execution: {mode: dask}``, the cluster's start included). The ``kpis.csv`` files
+are also compared without their timing columns.
 The ratio needs otherwise idle cores: the load average before each execution is printed.
 
-Run: ``.venv/bin/python benchmarks/campaign_throughput.py [--seeds N]``
+Run: ``.venv/bin/python benchmarks/campaign_throughput.py [--seeds N] [--dask]``
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ def timed_run(file: Path, out_dir: Path, jobs: int) -> tuple[float, int]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10, help="seeds per controller (default %(default)s)")
+    parser.add_argument("--dask", action="store_true", help="also run on a Dask LocalCluster of 2 workers")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="lateval_throughput_") as folder:
         root = Path(folder)
@@ -62,8 +65,17 @@ def main() -> None:
             walls[jobs], runs = timed_run(file, root / f"jobs{jobs}", jobs)
             print(f"--jobs {jobs}: {runs} runs in {walls[jobs]:.1f} s ({60.0 * runs / walls[jobs]:.1f} runs/min)")
         print(f"throughput ratio jobs 2 / jobs 1: {walls[1] / walls[2]:.2f} (target >= 1.8 on 2 cores)")
-        same = pd.read_csv(root / "jobs1" / KPIS_FILE).drop(columns=list(TIMING_COLUMNS)).equals(
-            pd.read_csv(root / "jobs2" / KPIS_FILE).drop(columns=list(TIMING_COLUMNS)))
+        outputs = ["jobs2"]
+        if args.dask:
+            dask_file = root / "throughput_dask.yaml"
+            dask_file.write_text(file.read_text() + "execution: {mode: dask}\n")
+            print(f"load average before Dask: {os.getloadavg()[0]:.2f}")
+            wall, runs = timed_run(dask_file, root / "dask", 2)
+            print(f"Dask LocalCluster of 2 workers: {runs} runs in {wall:.1f} s; ratio to --jobs 1: {walls[1] / wall:.2f}")
+            outputs.append("dask")
+        reference = pd.read_csv(root / "jobs1" / KPIS_FILE).drop(columns=list(TIMING_COLUMNS))
+        same = all(reference.equals(pd.read_csv(root / name / KPIS_FILE).drop(columns=list(TIMING_COLUMNS)))
+                   for name in outputs)
         print(f"kpis.csv identical apart from timing columns: {same}")
 
 

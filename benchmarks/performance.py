@@ -17,7 +17,8 @@ machine load; the load average is printed with the figures. Figures:
   same process: ``T(1 s) - (T(11 s) - T(1 s)) / 10`` with T the run, its KPIs and the writing
   of its time series (medians of 3).
 - ``help``: ``evaluate --help`` and ``evaluate run --help`` (best of 5 processes).
-- ``jobs``: ``benchmarks/campaign_throughput.py`` (30 runs, ``--jobs 2`` against ``--jobs 1``).
+- ``jobs``: ``benchmarks/campaign_throughput.py`` (30 runs, ``--jobs 2`` against ``--jobs 1``;
+  for this tree also on a Dask ``LocalCluster`` of two workers).
 
 Run: ``.venv/bin/python benchmarks/performance.py --before REV [--only ego,traffic,...]``
 (without ``--before``: this tree only).
@@ -193,10 +194,13 @@ def jobs_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, str]
     row = {}
     for label, tree in trees.items():
         script = tree / "benchmarks" / "campaign_throughput.py"
-        _, _, out = timed([sys.executable, str(script), "--seeds", "10"], tree, work)
+        _, _, out = timed([sys.executable, str(script), "--seeds", "10", *(["--dask"] if tree == TREE else [])],
+                          tree, work)
         ratio = re.search(r"jobs 2 / jobs 1: ([0-9.]+)", out)
         walls = re.findall(r"--jobs (\d): (\d+) runs in ([0-9.]+) s", out)
-        row[label] = (f"{ratio.group(1)}x (" + ", ".join(f"--jobs {j}: {n} runs in {w} s" for j, n, w in walls) + ")"
+        dask = re.search(r"Dask LocalCluster of 2 workers: (\d+) runs in ([0-9.]+) s; ratio to --jobs 1: ([0-9.]+)", out)
+        row[label] = (f"{ratio.group(1)}x (" + ", ".join(f"--jobs {j}: {n} runs in {w} s" for j, n, w in walls)
+                      + (f"; Dask LocalCluster of 2: {dask.group(2)} s, {dask.group(3)}x" if dask else "") + ")"
                       if ratio else "failed: " + out.strip()[-200:])
     return {"campaign --jobs 2 / --jobs 1": row}
 
