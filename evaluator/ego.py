@@ -128,9 +128,8 @@ class EgoVehicle:
         self._law = law if isinstance(path, PolylinePath) else None
         self._steps: dict[float, tuple[int, int]] = {}
         self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        if self._law is not None:
-            self._path = np.array(path.samples)
-            self._speed_table = np.array([speed.breakpoints, speed.speeds])
+        self._path = np.array(path.samples) if isinstance(path, PolylinePath) else None
+        self._speed_table = np.array([speed.breakpoints, speed.speeds])
 
         self.x = np.zeros(5)
         self.state = np.zeros(seg.EGO_SIZE)
@@ -190,7 +189,8 @@ class EgoVehicle:
             ints = np.zeros(seg.I_TRAFFIC_AWARE + 1, dtype=np.int64)
             ints[[seg.I_CONTROL_EVERY, seg.I_SUBSTEPS, seg.I_MODEL, seg.I_WINDOW, seg.I_MODE, seg.I_DELAY, seg.I_LAW,
                   seg.I_KIND, seg.I_TRAFFIC_AWARE]] = (control_every, substeps, self.model, path.walk_window,
-                                                       sensors.mode_code, sensors.delay_steps, self._law, speed.kind,
+                                                       sensors.mode_code, sensors.delay_steps,
+                                                       -1 if self._law is None else self._law, speed.kind,
                                                        self.traffic_aware)
             floats = np.zeros(seg.F_SIZE)
             floats[:seg.F_IDM] = (tick, self.control_dt, self.plant_dt, path.spacing, 1.0 / path.spacing,
@@ -243,25 +243,32 @@ class EgoVehicle:
         sensors, kalman = self.sensors, self._kalman
         controller, names = self.controller, self._diagnostic_names
         limit_values = (limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s)
+        sampled = self._path is not None
+        if sampled:
+            ints, floats = self._settings(tick)
         for k in range(k0, k0 + n):
             t = k * tick
             if k % control_every == 0:
                 j = k // control_every
                 if j >= len(log):
                     return TickResult(seg.LOG_FULL, k)
-                x, y, yaw = self.x[X], self.x[Y], self.x[PSI]
-                point = self.path.project(x, y, yaw, state[seg.E_S])
-                mu = self.friction.friction_at(point.s)
-                seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, point.curvature,
-                            mu, sensors.mode_code, sensors.delay_steps, sensors.noise_vector, self._draws, *kalman, log)
+                if sampled:
+                    rho = seg.sense(j, t, ints, floats, self.x, state, self._path, self._friction_zones,
+                                    sensors.noise_vector, self._draws, *kalman, log)
+                else:
+                    point = self.path.project(self.x[X], self.x[Y], self.x[PSI], state[seg.E_S])
+                    rho = point.curvature
+                    seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, rho,
+                                self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
+                                sensors.noise_vector, self._draws, *kalman, log)
                 row = log[j]
                 measurement = Measurement(t, float(state[seg.E_MEAS_VX]), float(row[seg.C_MEAS_YAW_RATE]),
                                           float(row[seg.C_MEAS_BETA]), float(row[seg.C_MEAS_E]),
                                           float(row[seg.C_MEAS_E_DOT]), float(row[seg.C_MEAS_PSI_E]))
-                reference = PathReference(point.s, point.curvature)
+                s = float(row[seg.C_S])
+                reference = PathReference(s, rho)
                 if self._preview_distances is not None:
-                    reference = PathReference(point.s, point.curvature,
-                                              self._preview(t, point.s, measurement))
+                    reference = PathReference(s, rho, self._preview(t, s, measurement))
                 started = time.perf_counter()
                 result = controller.step(measurement, reference, self.control_dt)
                 row[seg.C_CONTROLLER_TIME] = time.perf_counter() - started

@@ -174,6 +174,23 @@ S_SIZE = 9
 
 
 @njit(cache=True)
+def sense(j: int, t: float, ints: np.ndarray, floats: np.ndarray, plant: np.ndarray, ego: np.ndarray,
+          path: np.ndarray, friction: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
+          kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, log: np.ndarray) -> float:
+    """Control step ``j`` at ``t`` [s] on a sampled path (see :func:`run_ticks` for the packed
+    arguments): project the pose, look up the friction and :func:`observe`; returns the
+    curvature [1/m] at the foot point."""
+    xs = path[0]
+    s, e, psi_e, _, rho = project_on_samples(xs, path[1], path[2], path[3], path[4], floats[F_SPACING],
+                                             ints[I_WINDOW], start_sample(ego[E_S], floats[F_PER_METRE], len(xs) - 1),
+                                             plant[X], plant[Y], plant[PSI])
+    mu = friction_law(friction[0], friction[1], friction[2], floats[F_FRICTION_DEFAULT], s)
+    observe(j, t, plant, ego, s, e, psi_e, rho, mu, ints[I_MODE], ints[I_DELAY], noise, draws, kalman, kalman_x,
+            kalman_p, kalman_started, log)
+    return rho
+
+
+@njit(cache=True)
 def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndarray, sync: np.ndarray,
               plant: np.ndarray, ego: np.ndarray, p: np.ndarray, path: np.ndarray, friction: np.ndarray,
               speed: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray, kalman_x: np.ndarray,
@@ -187,12 +204,9 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
     row, ``friction`` the zones ``(starts, ends, mu)``, ``speed`` the follower's breakpoints
     and speeds. LOG_FULL asks the caller for a longer log and the same call again (the
     arguments are one packed set because each costs time at every call from Python)."""
-    control_every, substeps, model, window = ints[I_CONTROL_EVERY], ints[I_SUBSTEPS], ints[I_MODEL], ints[I_WINDOW]
-    mode, delay, law, kind, traffic_aware = ints[I_MODE], ints[I_DELAY], ints[I_LAW], ints[I_KIND], ints[I_TRAFFIC_AWARE] != 0
+    control_every, substeps, model = ints[I_CONTROL_EVERY], ints[I_SUBSTEPS], ints[I_MODEL]
+    law, kind, traffic_aware = ints[I_LAW], ints[I_KIND], ints[I_TRAFFIC_AWARE] != 0
     tick, control_dt, plant_dt = floats[F_TICK], floats[F_CONTROL_DT], floats[F_PLANT_DT]
-    spacing, per_metre = floats[F_SPACING], floats[F_PER_METRE]
-    xs, ys, cs, sn, kappa = path[0], path[1], path[2], path[3], path[4]
-    last = len(xs) - 1
     collision, on_lane = sync[S_COLLISION] != 0.0, sync[S_ON_LANE] != 0.0
     for k in range(k0, k0 + n):
         t = k * tick
@@ -200,12 +214,8 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
             j = k // control_every
             if j >= len(log):
                 return LOG_FULL, k
-            s, e, psi_e, _, rho = project_on_samples(xs, ys, cs, sn, kappa, spacing, window,
-                                                     start_sample(ego[E_S], per_metre, last),
-                                                     plant[X], plant[Y], plant[PSI])
-            mu = friction_law(friction[0], friction[1], friction[2], floats[F_FRICTION_DEFAULT], s)
-            observe(j, t, plant, ego, s, e, psi_e, rho, mu, mode, delay, noise, draws, kalman, kalman_x, kalman_p,
-                    kalman_started, log)
+            rho = sense(j, t, ints, floats, plant, ego, path, friction, noise, draws, kalman, kalman_x, kalman_p,
+                        kalman_started, log)
             row = log[j]
             steer = control_law(law, gains, law_model, law_state, ego[E_MEAS_VX], row[C_MEAS_YAW_RATE],
                                 row[C_MEAS_BETA], row[C_MEAS_E], row[C_MEAS_E_DOT], row[C_MEAS_PSI_E], rho,
