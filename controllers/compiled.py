@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from controllers import ii, pbc_pi, smc, stanley
+from controllers import ii, lqr, pbc_pi, smc, stanley
 
 
 @njit(cache=True)
@@ -26,6 +26,8 @@ def control_law(code: int, g: np.ndarray, q: np.ndarray, state: np.ndarray, vx: 
         return pbc_pi.pbc_pi_law(g, q, state, vx, e, e_dot, rho, dt, diag)
     if code == stanley.LAW_CODE:
         return stanley.stanley_law(g, q, vx, r, e, psi_e, rho, diag)
+    if code == lqr.LAW_CODE:
+        return lqr.packed_lqr_law(g, q, vx, r, e, e_dot, psi_e, rho, diag)
     return np.nan
 
 
@@ -38,4 +40,4 @@ def compiled_law(controller) -> int | None:
     return code if type(controller).__module__ in _BUILTIN_MODULES else None
 
 
-_BUILTIN_MODULES = {module.__name__ for module in (ii, pbc_pi, smc, stanley)}
+_BUILTIN_MODULES = {module.__name__ for module in (ii, lqr, pbc_pi, smc, stanley)}

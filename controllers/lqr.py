@@ -19,9 +19,12 @@ from numba import njit
 
 from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
 from controllers.error_model import error_model
-from controllers.feedforward import pack_model, sideslip_law, steady_steer_law
+from controllers.feedforward import sideslip_law, steady_steer_law
+from controllers.law import LawController
 from evaluator.errors import ConfigError
 
+LAW_CODE = 4
+"""Number of this law in the compiled inner loop (:mod:`controllers.compiled`)."""
 SPEED_GRID = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 13.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0])
 """Speeds [m/s] where the gains are computed (below and above: the end values); denser at
 low speed, where the gains change fastest."""
@@ -97,26 +100,31 @@ def lqr_law(speeds: np.ndarray, table: np.ndarray, q: np.ndarray, vx: float, r: 
     return delta_ss - (k[0] * e + k[1] * e_dot + k[2] * (psi_e - psi_e_ss) + k[3] * (r - vx * rho))
 
 
-class LQR:
-    """LQR on the lateral error model, scheduled over speed, with curvature feed-forward."""
+@njit(cache=True)
+def packed_lqr_law(g: np.ndarray, q: np.ndarray, vx: float, r: float, e: float, e_dot: float, psi_e: float,
+                   rho: float, diag: np.ndarray) -> float:
+    """:func:`lqr_law` with the speed grid and the gain table packed into ``g``:
+    ``(n, speeds[n], table[n, 4] row by row)``, the form the compiled inner loop passes."""
+    n = int(g[0])
+    return lqr_law(g[1:1 + n], g[1 + n:1 + 5 * n].reshape((n, 4)), q, vx, r, e, e_dot, psi_e, rho, diag)
+
+
+class LQR(LawController):
+    """LQR on the lateral error model, scheduled over speed, with curvature feed-forward. The
+    law is :func:`packed_lqr_law`, which the compiled inner loop calls too."""
 
     diagnostic_names = ("delta_ss", "psi_e_ss")
+    law_code = LAW_CODE
 
     def __init__(self, model: ControllerModel, gains: LQRGains) -> None:
-        self.model = model
-        self.gains = gains
-        self.table = gain_schedule(model, gains)
-        self.packed_model = pack_model(model)
-        self.diagnostics = np.zeros(2)
-
-    def reset(self) -> None:
-        """No internal state."""
+        table = gain_schedule(model, gains)
+        super().__init__(model, gains, np.concatenate(([len(SPEED_GRID)], SPEED_GRID, table.ravel())), 0)
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
         m = measurement
-        steer = lqr_law(SPEED_GRID, self.table, self.packed_model, m.vx, m.yaw_rate, m.lateral_error,
-                        m.lateral_error_rate, m.heading_error, reference.curvature, self.diagnostics)
-        return SteeringCommand(steer, {"delta_ss": float(self.diagnostics[0]), "psi_e_ss": float(self.diagnostics[1])})
+        return self.command(packed_lqr_law(self.law_gains, self.law_model, m.vx, m.yaw_rate, m.lateral_error,
+                                           m.lateral_error_rate, m.heading_error, reference.curvature,
+                                           self.law_diagnostics))
 
 
 NAME, CONTROLLER, GAINS = "lqr", LQR, LQRGains

@@ -15,6 +15,10 @@ same functions from Python, with one Python call of the controller per control s
 plug-ins and preview controllers. The log is a preallocated float array with the columns of
 :data:`evaluator.trajectory.BASE_COLUMNS` then the controller's diagnostics; row ``j`` is
 control step ``j``.
+
+numba's on-disk cache (``cache=True``) is keyed by each function's own source file, so after
+editing a law in another module, delete the ``__pycache__/*.nbi`` files of this module (and
+of :mod:`controllers.compiled`), or the cached loop keeps the old law.
 """
 
 from __future__ import annotations

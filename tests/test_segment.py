@@ -31,7 +31,7 @@ def cosim(controller, compiled, **overrides):
     return run_cosim(RunConfig(**fields))
 
 
-@pytest.mark.parametrize("controller", ["smc", "ii", "pbc_pi", "stanley"])
+@pytest.mark.parametrize("controller", ["smc", "ii", "pbc_pi", "stanley", "lqr"])
 def test_compiled_loop_and_python_loop_give_the_same_time_series(controller):
     # The paper's sensing (delay, noise, Kalman filter), the nonlinear plant at 1 kHz, the
     # controller at 100 Hz and SUMO at 10 Hz: once in one compiled call per SUMO step, once with
