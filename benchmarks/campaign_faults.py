@@ -5,10 +5,11 @@
 A 12-run campaign (``straight``, three controllers x four seeds of sensor noise, 2 s each,
 ``--jobs 2``) is run once uninterrupted as the reference. Then, ``--trials`` times each:
 
-- **parent SIGKILL**: ``evaluate`` is killed at a random time; the script checks that no
-  process of its session is left 10 s later, resumes the campaign and compares;
-- **worker SIGKILL**: a random worker process is killed at a random time; the campaign must
-  finish by itself with exit 0.
+- **parent SIGKILL**: ``evaluate`` is killed at a random time while it runs (after a random
+  number of records, 0 to 8 of 12, plus a random 0-0.5 s); the script checks that no process
+  of its session is left 10 s later, resumes the campaign and compares;
+- **worker SIGKILL**: a random worker process is killed at such a random time; the campaign
+  must finish by itself with exit 0.
 
 After each trial: every run recorded exactly once (``kpis.csv`` lists each run id once, in
 expansion order, one record per run) and ``kpis.csv`` equal to the reference apart from the
@@ -82,6 +83,19 @@ def left_after(session: int, seconds: float) -> int:
     return len(session_processes(session))
 
 
+def random_moment(process: subprocess.Popen, out: Path, rng: random.Random, runs: int) -> bool:
+    """Wait until ``out`` holds a random number of records (0 to ``runs`` - 4, so that runs
+    are still in flight), then a random 0-0.5 s; False when the campaign ended first."""
+    wanted = rng.randint(0, runs - 4)
+    while process.poll() is None:
+        folder = out / RUNS_DIR
+        if (len(list(folder.glob("*.json"))) if folder.is_dir() else 0) >= wanted and workers(process.pid):
+            time.sleep(rng.uniform(0.0, 0.5))
+            return process.poll() is None
+        time.sleep(0.02)
+    return False
+
+
 def same_results(out: Path, reference: pd.DataFrame, run_ids: list[str]) -> tuple[bool, bool]:
     """(every run exactly once, results equal to the reference apart from timing)."""
     kpis = pd.read_csv(out / KPIS_FILE)
@@ -100,6 +114,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tmpfs", action="store_true")
+    parser.add_argument("--kill", choices=("parent", "worker", "both"), default="both", help="which kills to try")
     args = parser.parse_args()
     rng = random.Random(args.seed)
     work = Path(tempfile.mkdtemp(prefix="lateval_faults_"))
@@ -116,50 +131,62 @@ def main() -> None:
 
     counts = {"parent": [0, 0, 0, 0], "worker": [0, 0, 0, 0]}  # trials, exactly once, identical, no process left
     for trial in range(args.trials):
-        out = work / f"parent_{trial}"
-        process = evaluate(file, out, work / f"parent_{trial}.log")
-        time.sleep(rng.uniform(0.5, length))
-        os.kill(process.pid, signal.SIGKILL)
-        process.wait()
-        left = left_after(process.pid, 10.0)
-        resumed = evaluate(file, out, work / f"parent_{trial}_resume.log")
-        assert resumed.wait() == 0, (work / f"parent_{trial}_resume.log").read_text()
-        once, equal = same_results(out, reference, run_ids)
-        counts["parent"] = [a + b for a, b in zip(counts["parent"], (1, once, equal, left == 0))]
-        print(f"parent SIGKILL {trial}: exactly once {once}, identical {equal}, processes left after 10 s: {left}")
-
-        out = work / f"worker_{trial}"
-        process = evaluate(file, out, work / f"worker_{trial}.log")
-        deadline = time.monotonic() + rng.uniform(0.5, length)
-        while time.monotonic() < deadline or not workers(process.pid):
-            if process.poll() is not None:
-                break
-            time.sleep(0.02)
-        killed = workers(process.pid)
-        if killed:
-            os.kill(rng.choice(killed), signal.SIGKILL)
-        code = process.wait()
-        once, equal = same_results(out, reference, run_ids) if code == 0 else (False, False)
-        left = left_after(process.pid, 10.0)
-        counts["worker"] = [a + b for a, b in zip(counts["worker"], (1, once, equal, left == 0))]
-        print(f"worker SIGKILL {trial}: killed {'a worker' if killed else 'nothing (campaign over)'}, exit {code}, "
-              f"exactly once {once}, identical {equal}, processes left: {left}")
+        if args.kill != "worker":
+            parent_trial(file, work, trial, rng, reference, run_ids, counts)
+        if args.kill != "parent":
+            worker_trial(file, work, trial, rng, reference, run_ids, counts)
     for kind, (trials, once, equal, clean) in counts.items():
         print(f"{kind} SIGKILL: {trials} trials, every run exactly once in {once}, identical results in {equal}, "
               f"no process left in {clean}")
-
     if args.tmpfs:
-        disk = work / "tmpfs"
-        disk.mkdir()
-        subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], check=True)
-        try:
-            process = evaluate(file, disk / "out", work / "tmpfs.log")
-            code = process.wait()
-            lines = (work / "tmpfs.log").read_text().strip().splitlines()
-            print(f"disk full (256 kB tmpfs): exit {code} (expected {int(ExitCode.WRITE_ERROR)}), "
-                  f"{len(lines)} line(s): {lines}")
-        finally:
-            subprocess.run(["umount", str(disk)], check=True)
+        disk_full(file, work)
+
+
+def parent_trial(file: Path, work: Path, trial: int, rng: random.Random, reference: pd.DataFrame,
+                 run_ids: list[str], counts: dict[str, list[int]]) -> None:
+    """Kill ``evaluate`` at a random moment, check for orphans, resume and compare."""
+    out = work / f"parent_{trial}"
+    process = evaluate(file, out, work / f"parent_{trial}.log")
+    assert random_moment(process, out, rng, len(run_ids)), "the campaign ended before the kill"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    left = left_after(process.pid, 10.0)
+    resumed = evaluate(file, out, work / f"parent_{trial}_resume.log")
+    assert resumed.wait() == 0, (work / f"parent_{trial}_resume.log").read_text()
+    once, equal = same_results(out, reference, run_ids)
+    counts["parent"] = [a + b for a, b in zip(counts["parent"], (1, once, equal, left == 0))]
+    print(f"parent SIGKILL {trial}: exactly once {once}, identical {equal}, processes left after 10 s: {left}")
+
+
+def worker_trial(file: Path, work: Path, trial: int, rng: random.Random, reference: pd.DataFrame,
+                 run_ids: list[str], counts: dict[str, list[int]]) -> None:
+    """Kill a random worker at a random moment; the campaign must finish by itself."""
+    out = work / f"worker_{trial}"
+    process = evaluate(file, out, work / f"worker_{trial}.log")
+    killed = workers(process.pid) if random_moment(process, out, rng, len(run_ids)) else []
+    if killed:
+        os.kill(rng.choice(killed), signal.SIGKILL)
+    code = process.wait()
+    once, equal = same_results(out, reference, run_ids) if code == 0 else (False, False)
+    left = left_after(process.pid, 10.0)
+    counts["worker"] = [a + b for a, b in zip(counts["worker"], (1, once, equal, left == 0))]
+    print(f"worker SIGKILL {trial}: killed {'a worker' if killed else 'nothing (campaign over)'}, exit {code}, "
+          f"exactly once {once}, identical {equal}, processes left: {left}")
+
+
+def disk_full(file: Path, work: Path) -> None:
+    """A campaign into a 256 kB tmpfs (root only): one line and the write-error exit code."""
+    disk = work / "tmpfs"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], check=True)
+    try:
+        process = evaluate(file, disk / "out", work / "tmpfs.log")
+        code = process.wait()
+        lines = (work / "tmpfs.log").read_text().strip().splitlines()
+        print(f"disk full (256 kB tmpfs): exit {code} (expected {int(ExitCode.WRITE_ERROR)}), "
+              f"{len(lines)} line(s): {lines}")
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
 
 
 if __name__ == "__main__":

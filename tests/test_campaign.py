@@ -308,6 +308,18 @@ def test_outputs_follow_the_contract(local_1):
     assert not [p for p in local_1.rglob("*") if p.name.endswith((".tmp", ".partial"))]
 
 
+def test_time_series_are_parquet_for_plain_pandas_and_export_as_exact_csv(local_1, tmp_path):
+    spec = expand(load_campaign(local_1 / "campaign.yaml"))[0]
+    path = timeseries_path(local_1, spec.run_id)
+    plain = pd.read_parquet(path)  # no lateval needed to read it
+    assert plain.equals(read_timeseries(path)) and len(plain) > 100
+    assert evaluate("export", local_1, "--csv", "--out", tmp_path / "csv") == 0
+    exported = pd.read_csv(tmp_path / "csv" / f"{spec.run_id}.csv")
+    assert list(exported.columns) == list(plain.columns)
+    assert ((exported.values == plain.values) | (exported.isna().values & plain.isna().values)).all()
+    assert len(list((tmp_path / "csv").iterdir())) == len(list((local_1 / "timeseries").iterdir()))
+
+
 def test_rerun_skips_finished_runs_and_changes_nothing(local_1, capsys):
     before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (local_1 / RUNS_DIR).iterdir()}
     kpis = (local_1 / "kpis.csv").read_bytes()

@@ -19,7 +19,7 @@ import pytest
 
 from evaluator.campaign.expand import expand
 from evaluator.campaign.schema import load_campaign
-from evaluator.campaign.store import KPIS_FILE, MANIFEST_FILE, RUNS_DIR, TIMING_COLUMNS
+from evaluator.campaign.store import KPIS_FILE, MANIFEST_FILE, RUNS_DIR, TIMING_COLUMNS, rebuild_kpis
 from evaluator.cli import main
 from evaluator.exit_codes import ExitCode
 from evaluator.trajectory import TIMESERIES_SUFFIX
@@ -232,7 +232,9 @@ def test_damaged_outputs_are_repaired_by_a_rerun_and_never_give_a_partial_report
     results = without_timing(out)
     ids = [spec.run_id for spec in expand(load_campaign(file))]
 
-    (out / KPIS_FILE).write_text(complete[: len(complete) // 2])  # a truncated kpis.csv
+    (out / KPIS_FILE).write_text(complete[: len(complete) // 2])  # a truncated kpis.csv: the report rebuilds it
+    assert rebuild_kpis(out) == 4 and (out / KPIS_FILE).read_text() == complete
+    (out / KPIS_FILE).write_text(complete[: len(complete) // 2])  # and so does a rerun
     capsys.readouterr()
     assert evaluate(file, "--out", out, "--no-report") == ExitCode.OK
     assert "4 runs, 0 run now, 4 already done" in capsys.readouterr().err
