@@ -79,6 +79,8 @@ class AxisDef:
         seeds are the manifest's own ``seeds``).
     run_fields : value -> the :class:`~evaluator.cosim.loop.RunConfig` fields it sets (the
         car's axes, which combine, are resolved by :func:`evaluator.campaign.execute.run_config`).
+    file_order : whether the report orders the values as the campaign file lists them (the
+        manifest's entry), rather than sorted.
     """
 
     name: str
@@ -94,6 +96,7 @@ class AxisDef:
     columns: tuple[tuple[str, Callable[[Any], Any]], ...]
     manifest: tuple[str, Callable[[list[Any]], Any]] | None
     run_fields: Callable[[Any], dict[str, Any]] | None = None
+    file_order: bool = False
 
 
 def _list(item: dict[str, Any], description: str, unique: bool = False) -> dict[str, Any]:
@@ -166,6 +169,7 @@ SCENARIO = AxisDef(
     expansion=0, columns=(("scenario", axis_label),),
     manifest=("scenarios", lambda values: {ref.name: ref.source for ref in values}),
     run_fields=lambda ref: {"scenario": cached_scenario(ref.source)},
+    file_order=True,
 )
 
 
@@ -198,6 +202,7 @@ CONTROLLER = AxisDef(
     manifest=("controllers", lambda values: {v.name: {"controller": v.controller, "gains": dict(v.gains)}
                                              for v in values}),
     run_fields=lambda variant: {"controller": variant.controller, "gains": dict(variant.gains)},
+    file_order=True,
 )
 
 
@@ -213,6 +218,7 @@ VEHICLE = AxisDef(
     builtin=lambda c, label, key: label if label in PRESETS else None, builtin_text="a vehicle preset",
     expansion=1, columns=(("vehicle", axis_label),),
     manifest=("vehicles", list),
+    file_order=True,
 )
 
 
@@ -254,6 +260,7 @@ PLANT = AxisDef(
     expansion=2, columns=(("plant", axis_label),),
     manifest=("plants", lambda values: {v.name: {"model": v.model, "time_constant": v.time_constant,
                                                  "rate_max": v.rate_max, "angle_max": v.angle_max} for v in values}),
+    file_order=True,
 )
 
 
@@ -301,6 +308,7 @@ FRICTION = AxisDef(
     columns=(("friction", axis_label), ("mu", lambda condition: math.nan if condition.mu is None else condition.mu)),
     manifest=("friction", lambda values: {c.name: c.mu for c in values}),
     run_fields=lambda condition: {"mu": condition.mu},
+    file_order=True,
 )
 
 MU_KNOWN = AxisDef(
@@ -339,6 +347,7 @@ SPEED_PROFILE = AxisDef(
     manifest=("speed_profiles", lambda values: {v.name: None if v.profile is None else _profile(v.profile)
                                                 for v in values}),
     run_fields=lambda choice: {"speed": choice.profile},
+    file_order=True,
 )
 
 MODEL_ERROR = AxisDef(

@@ -20,6 +20,7 @@ from typing import Any, Collection, Mapping
 
 import pandas as pd
 
+from evaluator.campaign.axes import AXES as CAMPAIGN_AXES
 from evaluator.campaign.axes import AXIS_COLUMNS, SORT_COLUMNS
 from evaluator.status import STATUSES
 from evaluator.errors import EvaluatorError, one_line
@@ -277,18 +278,18 @@ def _model_errors(manifest: Mapping[str, Any], names: set[str], path: Path) -> d
 def _order(axis: str, values: set[str], manifest: Mapping[str, Any],
            model_errors: Mapping[str, ModelError]) -> tuple[str, ...]:
     """Report order of an axis's values: model errors nominal first, then by perturbed fields
-    and multipliers; frictions, scenarios, controllers, vehicles, plants and speed profiles in
-    the campaign file's order (the manifest's ``axes``); mu numerically (empty first); the
-    rest, and values the manifest does not list, sorted."""
+    and multipliers; the axes with :attr:`~evaluator.campaign.axes.AxisDef.file_order`
+    (frictions, scenarios, controllers, vehicles, plants, speed profiles) in the campaign
+    file's order (the manifest's ``axes``); mu numerically (empty first); the rest, and values
+    the manifest does not list, sorted."""
     if axis == "model_error":
         def key(name: str) -> tuple:
             perturbed = model_errors[name].perturbed
             return not model_errors[name].nominal, tuple(perturbed), tuple(perturbed.values()), name
         return tuple(sorted(values, key=key))
-    declared = {"friction": manifest["friction"], **{
-        axis_name: manifest.get("axes", {}).get(key, ())
-        for axis_name, key in (("scenario", "scenarios"), ("controller", "controllers"), ("vehicle", "vehicles"),
-                               ("plant", "plants"), ("speed_profile", "speed_profiles"))}}
+    declared = {defined.name: manifest.get("axes", {}).get(defined.manifest[0], ())
+                for defined in CAMPAIGN_AXES if defined.file_order}
+    declared["friction"] = manifest["friction"]
     if axis in declared:
         listed = [name for name in declared[axis] if name in values]
         return (*listed, *sorted(values - set(listed)))
