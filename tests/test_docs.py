@@ -1,5 +1,6 @@
 """The documentation says what the code does: column tables, units, and the files docstrings name."""
 
+import ast
 import dataclasses
 import re
 from pathlib import Path
@@ -49,6 +50,43 @@ def test_every_gain_of_a_shipped_controller_has_a_unit_and_a_meaning():
     for name in shipped:
         for field in dataclasses.fields(gains_class(name)):
             assert field.metadata.get("unit", "").strip() and field.metadata.get("meaning", "").strip(), (name, field.name)
+
+
+REPO_PATH = re.compile(r"\b((?:docs|evaluator|controllers|tests|benchmarks|campaigns|sumo_nets)/[\w./*<>{}-]+)")
+"""A path in the repository; one with a placeholder (``*``, ``<name>``, ``{a,b}``) is a pattern, not a file,
+and ``evaluator/_data/`` is made when a wheel is built."""
+DOCUMENT = re.compile(r"(?<![\w/.])([A-Z][A-Z_]*\.md)\b")
+MODULE = re.compile(r":mod:`~?((?:evaluator|controllers)(?:\.\w+)*)`")
+
+
+def docstrings(file: Path) -> list[str]:
+    tree = ast.parse(file.read_text(encoding="utf-8"))
+    nodes = [tree, *(node for node in ast.walk(tree)
+                     if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)))]
+    texts = [ast.get_docstring(node) or "" for node in nodes]
+    # attribute docstrings: a string expression right after an assignment
+    texts += [node.value.value for node in ast.walk(tree) if isinstance(node, ast.Expr)
+              and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)]
+    return texts
+
+
+def test_every_file_a_docstring_names_exists():
+    missing = []
+    for file in SOURCES:
+        for text in docstrings(file):
+            for path in REPO_PATH.findall(text):
+                path = path.rstrip(".")
+                if not any(mark in path for mark in "*<>{}") and not path.startswith("evaluator/_data/") \
+                        and not (ROOT / path).exists():
+                    missing.append((file.relative_to(ROOT), path))
+            for name in DOCUMENT.findall(text):
+                if not ((ROOT / name).exists() or (ROOT / "docs" / name).exists()):
+                    missing.append((file.relative_to(ROOT), name))
+            for module in MODULE.findall(text):
+                where = ROOT.joinpath(*module.split("."))
+                if not (where.with_suffix(".py").exists() or (where / "__init__.py").exists()):
+                    missing.append((file.relative_to(ROOT), module))
+    assert missing == []
 
 
 def test_the_docs_name_no_file_outside_the_repository():
