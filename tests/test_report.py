@@ -3,6 +3,7 @@
 import functools
 import json
 import math
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -16,7 +17,9 @@ from scipy import stats
 from evaluator.cosim.loop import COSIM_COLUMNS
 from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS, KpiSettings, compute_kpis, failure_kpis
 from evaluator.report import ReportError, build_report
+from evaluator.cli import main
 from evaluator.report.claims import FAILS, HOLDS, UNCHECKED, paper_claims
+from evaluator.report.figures import _draw_runs, log_scale_interval, new_figure
 from evaluator.report.results import AXES, load_results
 from evaluator.report.summary import SUMMARY_COLUMNS, kpi_statistics
 from evaluator.report.tables import latex_escape
@@ -241,14 +244,24 @@ def test_latex_escape():
 # --- figures -------------------------------------------------------------------------------
 
 
+def png_size(data):
+    """Width and height [px] from a PNG's IHDR chunk."""
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
 def assert_figures(out, expected):
     report = (out / "report.md").read_text()
     written = sorted(path.name for path in (out / "figures").glob("*.png"))
     assert written == sorted(expected)
+    assert sorted(path.name for path in (out / "figures").glob("*.pdf")) == sorted(
+        name.replace(".png", ".pdf") for name in expected)
     for name in written:
         data = (out / "figures" / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
-        assert f"](figures/{name})" in report
+        assert (out / "figures" / name.replace(".png", ".pdf")).read_bytes().startswith(b"%PDF-")
+        assert f"](figures/{name})" in report and f"](figures/{name.replace('.png', '.pdf')})" in report
+        if name.startswith("steering_"):
+            assert png_size(data) == (7.5 * 200, 4.0 * 200)  # 7.5 x 4 inch at 200 dpi
     return report
 
 
@@ -256,13 +269,60 @@ def test_paper_figures_are_written_and_referenced(paper_dir):
     report = assert_figures(paper_dir, [f"{kind}_paper_circuit.png" for kind in
                                         ("tracking", "steering", "pbc_gain", "model_error")])
     assert "Max lateral error over friction and speed profile, paper_circuit: skipped" in report
+    assert "### Paths, lateral and yaw-rate errors, paper_circuit (cf. Tagne Fig. 9)" in report
 
 
-def test_friction_speed_heatmap(grid_dir):
-    report = assert_figures(grid_dir, [f"{kind}_ring.png" for kind in
-                                       ("tracking", "steering", "pbc_gain", "friction_speed")])
+GRID_CONDITIONS = [f"{friction}_{speed}" for friction in ("dry", "wet") for speed in ("slow", "fast")]
+
+
+def test_friction_speed_campaign_draws_every_friction_and_speed(grid_dir):
+    report = assert_figures(grid_dir, ["friction_speed_ring.png"] + [
+        f"{kind}_ring_{condition}.png" for kind in ("tracking", "steering", "pbc_gain")
+        for condition in GRID_CONDITIONS])
     assert "no model error of a single parameter" in report
-    assert "The paper's claims" not in report
+    assert "The paper's claims" not in report and "Tagne Fig" not in report
+    assert "### Steering angle, ring_wet_fast\n" in report
+    assert "Runs: friction wet (mu 0.7); speed_profile fast; seed 0." in report
+
+
+def test_where_chooses_the_condition_drawn(grid_dir, tmp_path, capsys):
+    out = tmp_path / "out"
+    shutil.copytree(grid_dir, out)
+    shutil.rmtree(out / "figures")
+    assert main(["report", str(out), "--where", "friction=wet", "--where", "speed_profile=fast",
+                 "--where", "seed=1"]) == 0
+    report = assert_figures(out, [f"{kind}_ring_wet_fast.png" for kind in ("tracking", "steering", "pbc_gain")])
+    assert "Figures drawn for friction=wet, speed_profile=fast, seed=1" in report
+    assert "ii (diverged)" not in report  # labels are in the figure; the caption names the condition
+    assert "friction_speed_ring: skipped" not in report and "ring has 1 friction(s)" in report
+    for bad, message in ((["--where", "friction=icy"], "friction has no value 'icy'"),
+                         (["--where", "colour=red"], "give AXIS=VALUE with AXIS one of scenario,"),
+                         (["--where", "seed=0", "--where", "seed=1"], "seed is already '0'")):
+        assert main(["report", str(out), *bad]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_failed_runs_do_not_set_the_y_limits():
+    t = np.arange(0.0, 10.0, 0.1)
+    ok = pd.Series({"controller": "smc", "status": "ok"}), pd.DataFrame({"t": t, "e": 0.1 * np.sin(t)})
+    failed = (pd.Series({"controller": "ii", "status": "diverged"}),
+              pd.DataFrame({"t": t[:60], "e": np.exp(t[:60])}))  # 400 m at t = 5.9 s
+    figure, axes = new_figure(1, 1, (4.0, 3.0))
+    _draw_runs(axes[0, 0], (ok, failed), "t", "e")
+    low, high = axes[0, 0].get_ylim()
+    e_min, e_max = (0.1 * np.sin(t)).min(), (0.1 * np.sin(t)).max()  # the ok run's range, 5 % margin
+    assert (low, high) == pytest.approx((e_min - 0.05 * (e_max - e_min), e_max + 0.05 * (e_max - e_min)))
+    lines = axes[0, 0].get_lines()
+    assert len(lines) == 3 and lines[1].get_xdata()[-1] == t[59]  # the failed run up to where it failed
+    assert tuple(lines[2].get_xydata()[0]) == (t[59], high)  # its x, kept inside the limits
+
+
+def test_log_scale_intervals_stay_above_zero_and_match_the_t_interval_when_narrow():
+    low, high = log_scale_interval(np.array([0.01, 1.0, 0.0, 0.5]), np.array([0.02, 0.01, 0.0, np.nan]))
+    assert low[0] == pytest.approx(0.01 * math.exp(-2.0)) and high[0] == pytest.approx(0.01 * math.exp(2.0))
+    assert 0 < low[0] < 0.01 - 0.02 + 0.02  # mean - half would be -0.01
+    assert low[1] == pytest.approx(1.0 - 0.01, abs=1e-4) and high[1] == pytest.approx(1.0 + 0.01, abs=1e-4)
+    assert np.isnan(low[2:]).all() and np.isnan(high[2:]).all()
 
 
 # --- the paper's claims --------------------------------------------------------------------

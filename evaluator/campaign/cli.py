@@ -54,6 +54,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     validate.set_defaults(handler=validate_command)
     report = subparsers.add_parser("report", help="rebuild the tables, figures and report.md of an output directory")
     report.add_argument("out_dir", type=Path)
+    report.add_argument("--where", action="append", default=[], metavar="AXIS=VALUE",
+                        help="draw the figures for this axis value only (repeatable; default: every swept "
+                             "friction and speed profile, other axes at their reference value)")
     report.set_defaults(handler=report_command)
     export = subparsers.add_parser("export", help="write the time series of an output directory in another format",
                                    description="Write every time series of an output directory as CSV "
@@ -109,10 +112,10 @@ def _summarise(campaign: Campaign, outcome: Outcome, out_dir: Path, debug: bool)
               f"with --debug)", file=sys.stderr)
 
 
-def _build_report(out_dir: Path) -> None:
+def _build_report(out_dir: Path, where: tuple[str, ...] = ()) -> None:
     from evaluator.report import build_report  # matplotlib is loaded only for reports
 
-    build_report(out_dir)
+    build_report(out_dir, where)
     print(f"report: {out_dir / 'report.md'}", file=sys.stderr)
 
 
@@ -149,7 +152,7 @@ def report_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.store import rebuild_kpis
 
     rebuild_kpis(args.out_dir)
-    _build_report(args.out_dir)
+    _build_report(args.out_dir, tuple(args.where))
     return ExitCode.OK
 
 
