@@ -5,7 +5,7 @@
 | 0 | done: every run has a result and none has status ``error`` |
 | 1 | some run has status ``error`` (a bug or a broken input; the message is in ``kpis.csv``, the traceback in the run's record and with ``--debug``) |
 | 2 | bad input: a bad file, key, value or option, an output folder holding another campaign or in use by one; one line on stderr, nothing written |
-| 3 | the campaign's ``criteria:`` failed (reserved for the criteria check) |
+| 3 | the campaign's ``criteria:`` failed (:mod:`evaluator.campaign.criteria`): a run not ``ok`` or out of bounds, none with status ``error`` |
 | 4 | a file could not be written (disk full, read-only folder, no permission); one line naming the path |
 | 130 | interrupted by SIGINT (Ctrl-C); finished runs are kept, the same command resumes |
 | 143 | interrupted by SIGTERM; as 130 |

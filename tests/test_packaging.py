@@ -112,3 +112,22 @@ def test_scenario_new_writes_into_the_working_directory_not_the_package(tmp_path
     assert main(["scenario", "new", "lap2", "--net", str(circuit), "--route", "c1", "--speed", "10",
                  "--dest", str(tmp_path / "elsewhere")]) == 0
     assert (tmp_path / "elsewhere" / "lap2" / "scenario.yaml").is_file()
+
+
+def test_a_campaigns_scenario_paths_are_searched_first(tmp_path, monkeypatch):
+    from evaluator.campaign.schema import load_campaign
+
+    folder = tmp_path / "roads"
+    shutil.copytree(catalogue_root() / "straight", folder / "straight")
+    shadow = folder / "straight" / "scenario.yaml"
+    shadow.write_text(shadow.read_text().replace("description: >\n", "description: >\n  The campaign's own.\n"))
+    shutil.copytree(catalogue_root() / "straight", folder / "my_road")
+    file = tmp_path / "c.yaml"
+    file.write_text("name: c\nscenario_paths: [roads]\nscenarios: [straight, my_road, paper_circuit]\n"
+                    "controllers: [smc]\n")
+    campaign = load_campaign(file)
+    assert [Path(ref.source).parent for ref in campaign.axes.scenario] == [
+        folder / "straight", folder / "my_road", catalogue_root() / "paper_circuit"]
+    file.write_text("name: c\nscenario_paths: [nowhere]\nscenarios: [straight]\ncontrollers: [smc]\n")
+    with pytest.raises(ConfigError, match=r"c.yaml: scenario_paths\[0\]: 'nowhere' is not a folder"):
+        load_campaign(file)

@@ -30,7 +30,7 @@ from evaluator.campaign.values import (NOMINAL, SCENARIO_OWN, ControllerVariant,
                                        scenario_digest, typed)
 from evaluator.errors import ConfigError
 from evaluator.campaign.preflight import checked_scenario
-from evaluator.scenario import Scenario, load_scenario, scenario_names
+from evaluator.scenario import Scenario, load_scenario, scenario_index, scenario_names
 from evaluator.schemas import MU, POSITIVE, number
 from evaluator.sensing.modes import SENSING_MODES
 from evaluator.sensing.sensors import SensorNoise
@@ -49,6 +49,8 @@ class Context(Protocol):
     """What an axis's parser needs from the campaign parser (:class:`evaluator.campaign.parser.Parser`)."""
 
     file: Path
+    scenario_paths: tuple[Path, ...]
+    """Folders searched for scenario names first (the campaign's ``scenario_paths``)."""
 
     def fail(self, key: str, what: str, allowed: str | None = None) -> ConfigError: ...
 
@@ -145,10 +147,10 @@ def cached_scenario(source: str) -> Scenario:
 
 
 def _scenario(context: Context, value: str, key: str) -> ScenarioRef:
-    catalogue = scenario_names()
+    catalogue = scenario_names(search=context.scenario_paths)
     candidate = Path(value) if Path(value).is_absolute() else context.file.parent / value
     if value in catalogue and "/" not in value:
-        source: str | Path = value
+        source: str | Path = scenario_index(context.scenario_paths)[value]
     elif candidate.is_file() or (candidate / "scenario.yaml").is_file():
         source = candidate
     else:

@@ -11,6 +11,7 @@ from typing import Any
 
 from evaluator import defaults
 from evaluator.campaign.axes import Axes, Case
+from evaluator.campaign.criteria import Criterion
 from evaluator.campaign.values import Execution, RunSettings, axis_label
 
 
@@ -41,6 +42,10 @@ class Campaign:
     settings : what every run shares.
     execution : where and how the runs execute (not part of any run's identity).
     max_runs : most runs the expansion may give (``max_runs``; not part of any run's identity).
+    criteria : KPI bounds every run must meet (:mod:`evaluator.campaign.criteria`; not part of
+        any run's identity).
+    scenario_paths : folders searched for scenario names before ``LATEVAL_SCENARIOS`` and the
+        catalogue (absolute).
     """
 
     name: str
@@ -54,3 +59,5 @@ class Campaign:
     settings: RunSettings
     execution: Execution
     max_runs: int = defaults.MAX_RUNS
+    criteria: tuple[Criterion, ...] = ()
+    scenario_paths: tuple[Path, ...] = ()

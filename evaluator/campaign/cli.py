@@ -45,6 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--no-report", action="store_true", help="skip the report (tables, figures, report.md)")
     run.add_argument("--fail-fast", action="store_true", help="stop after the first run with status error")
     run.add_argument("--debug", action="store_true", help="print the full traceback of every run with status error")
+    run.add_argument("--junit", type=Path, metavar="FILE",
+                     help="write a JUnit XML report: one test case per run, failing on its status or criteria")
     run.set_defaults(handler=campaign_command)
     schema = subparsers.add_parser("schema", help="write the JSON schema of campaign files (for editors)")
     schema.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: standard output)")
@@ -92,6 +94,11 @@ def campaign_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
     elif not args.no_report and outcome.remaining == 0:
         _build_report(out_dir)
+    if outcome.remaining == 0 and not outcome.stopped and (campaign.criteria or args.junit):
+        from evaluator.campaign.criteria import judge_campaign
+
+        if judge_campaign(campaign, out_dir, args.junit) and campaign.criteria and not outcome.failed:
+            return ExitCode.CRITERIA_FAILED
     return ExitCode.RUN_ERRORS if outcome.failed else ExitCode.OK
 
 

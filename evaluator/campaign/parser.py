@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from controllers.registry import load_plugins, resolve_plugin
+from evaluator.campaign.criteria import Criterion, parse_criteria
 from evaluator.campaign.axes import AXES, AXIS_BY_NAME, CASE_KEYS, Axes, Case, assumed_mu, resolve_label
 from evaluator.campaign.messages import config_error
 from evaluator.campaign.campaign import Campaign, Rule
@@ -31,6 +32,7 @@ class Parser:
         self.file = file
         self.data = data
         self.schema = schema
+        self.scenario_paths: tuple[Path, ...] = ()
 
     def value(self, key: str) -> Any:
         """The file's value of top-level ``key``, or the schema's default."""
@@ -57,6 +59,7 @@ class Parser:
     def campaign(self) -> Campaign:
         plugins = self.plugins()
         self.wrapped("plugins", lambda: load_plugins(plugins))
+        self.scenario_paths = self.folders("scenario_paths")
         axes = Axes(**{axis.name: axis.parse(self, self.value(axis.key)) for axis in AXES})
         execution = self.execution(self.value("execution") or {})
         return Campaign(
@@ -67,7 +70,27 @@ class Parser:
             cases=tuple(self.case(case, f"cases[{i}]", axes) for i, case in enumerate(self.data["cases"]))
             if "cases" in self.data else None,
             settings=self.settings(axes, execution), execution=execution, max_runs=int(self.value("max_runs")),
+            criteria=self.criteria(self.value("criteria")), scenario_paths=self.scenario_paths,
         )
+
+    def folders(self, key: str) -> tuple[Path, ...]:
+        """The folders listed under ``key``, relative to the campaign file, each existing."""
+        folders = []
+        for i, entry in enumerate(self.value(key)):
+            folder = Path(entry) if Path(entry).is_absolute() else self.file.parent / entry
+            if not folder.is_dir():
+                raise self.fail(f"{key}[{i}]", f"{entry!r} is not a folder", "folders of scenario folders "
+                                "(relative to the campaign file)")
+            folders.append(folder.resolve())
+        return tuple(folders)
+
+    def criteria(self, value: Mapping[str, Any]) -> tuple[Criterion, ...]:
+        criteria = parse_criteria(value)
+        for criterion in criteria:
+            if criterion.low is not None and criterion.high is not None and criterion.low > criterion.high:
+                raise self.fail(f"criteria.{criterion.kpi}", f"min {criterion.low} is above max {criterion.high}",
+                                "min <= max")
+        return criteria
 
     def settings(self, axes: Axes, execution: Execution) -> RunSettings:
         rates = typed(Rates, self.data.get("rates", {}))

@@ -19,11 +19,12 @@ from typing import Any
 from evaluator import defaults
 from evaluator.campaign.axes import AXES, object_schema
 from evaluator.campaign.campaign import Campaign
+from evaluator.campaign.criteria import criteria_schema
 from evaluator.campaign.messages import read_yaml, validate
 from evaluator.campaign.parser import Parser
 from evaluator.campaign.values import Execution, InitialOffset, Rates
 from evaluator.cosim.loop import RunLimits
-from evaluator.kpi import KpiSettings
+from evaluator.kpi import KPIS, KpiSettings
 from evaluator.schemas import POSITIVE, number, speed_profile_schema
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.+%-]*$"
@@ -90,6 +91,10 @@ def campaign_schema() -> dict[str, Any]:
             "max_runs": {"type": "integer", "minimum": 1, "default": defaults.MAX_RUNS,
                          "description": "most runs the campaign may expand to (a size guard; raise it for a bigger one)"},
             "execution": object_schema(Execution, lambda f: _EXECUTION[f.name]),
+            "criteria": criteria_schema(KPIS),
+            "scenario_paths": {"type": "array", "items": {"type": "string"}, "default": [],
+                               "description": "folders of scenario folders searched by name before "
+                                              "LATEVAL_SCENARIOS and the catalogue (relative to this file)"},
         },
     }
 

@@ -17,9 +17,9 @@ import numpy as np
 from evaluator.cosim.cli import RUN_RECORD
 from evaluator.errors import ConfigError
 from evaluator.report.figures import Y_MARGIN, new_figure, save_figure
-from evaluator.trajectory import read_timeseries
+from evaluator.trajectory import TIMESERIES_SUFFIX, read_timeseries
 
-TIMESERIES_GLOB = "timeseries.*"
+TIMESERIES_FILE = f"timeseries{TIMESERIES_SUFFIX}"
 """The time-series file of an ``evaluate run`` folder."""
 MAP_MARGIN = 20.0
 """Margin around the run's path on the lane map [m]."""
@@ -29,12 +29,12 @@ PLOT_STEM = "plot"
 
 def _read_run(run_dir: Path):
     record_file = run_dir / RUN_RECORD
-    series_files = sorted(run_dir.glob(TIMESERIES_GLOB))
-    if not record_file.is_file() or not series_files:
+    series_file = run_dir / TIMESERIES_FILE
+    if not record_file.is_file() or not series_file.is_file():
         raise ConfigError(f"{run_dir}: no {RUN_RECORD} and time series here; give the folder of an `evaluate run`")
     try:
         record = json.loads(record_file.read_text(encoding="utf-8"))
-        series = read_timeseries(series_files[0])
+        series = read_timeseries(series_file)
     except (OSError, ValueError, EOFError) as error:
         raise ConfigError(f"{run_dir}: cannot read the run ({' '.join(str(error).split())})") from None
     for key in ("net_file", "scenario", "controller", "status"):

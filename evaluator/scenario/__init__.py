@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["Scenario", "load_scenario", "scenario_names"]
+__all__ = ["Scenario", "load_scenario", "scenario_index", "scenario_names"]
 
 
 def __getattr__(name: str):
