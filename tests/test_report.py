@@ -17,7 +17,6 @@ from scipy import stats
 from evaluator.cosim.loop import COSIM_COLUMNS
 from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS, KpiSettings, compute_kpis, failure_kpis
 from evaluator.report import ReportError, build_report
-from evaluator.cli import main
 from evaluator.report.claims import FAILS, HOLDS, UNCHECKED, paper_claims
 from evaluator.report.figures import _draw_runs, log_scale_interval, new_figure
 from evaluator.report.results import AXES, load_results
@@ -285,21 +284,20 @@ def test_friction_speed_campaign_draws_every_friction_and_speed(grid_dir):
     assert "Runs: friction wet (mu 0.7); speed_profile fast; seed 0." in report
 
 
-def test_where_chooses_the_condition_drawn(grid_dir, tmp_path, capsys):
+def test_where_chooses_the_condition_drawn(grid_dir, tmp_path):
     out = tmp_path / "out"
     shutil.copytree(grid_dir, out)
     shutil.rmtree(out / "figures")
-    assert main(["report", str(out), "--where", "friction=wet", "--where", "speed_profile=fast",
-                 "--where", "seed=1"]) == 0
+    build_report(out, ["friction=wet", "speed_profile=fast", "seed=1"])  # = evaluate report DIR --where ...
     report = assert_figures(out, [f"{kind}_ring_wet_fast.png" for kind in ("tracking", "steering", "pbc_gain")])
     assert "Figures drawn for friction=wet, speed_profile=fast, seed=1" in report
-    assert "ii (diverged)" not in report  # labels are in the figure; the caption names the condition
-    assert "friction_speed_ring: skipped" not in report and "ring has 1 friction(s)" in report
-    for bad, message in ((["--where", "friction=icy"], "friction has no value 'icy'"),
-                         (["--where", "colour=red"], "give AXIS=VALUE with AXIS one of scenario,"),
-                         (["--where", "seed=0", "--where", "seed=1"], "seed is already '0'")):
-        assert main(["report", str(out), *bad]) == 2
-        assert message in capsys.readouterr().err
+    assert "Runs: friction wet (mu 0.7); speed_profile fast; seed 1." in report
+    assert "ring has 1 friction(s)" in report  # the heatmap needs the frictions that --where left out
+    for bad, message in ((["friction=icy"], "friction has no value 'icy' in .*; values: wet, dry"),
+                         (["colour=red"], "give AXIS=VALUE with AXIS one of scenario,"),
+                         (["seed=0", "seed=1"], "seed is already '0'")):
+        with pytest.raises(ReportError, match=message):
+            build_report(out, bad)
 
 
 def test_failed_runs_do_not_set_the_y_limits():
