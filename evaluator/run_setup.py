@@ -16,7 +16,7 @@ from typing import Mapping
 
 import numpy as np
 
-from controllers.base import ControllerModel
+from controllers.base import Controller, ControllerModel
 from controllers.registry import create_controller
 from evaluator import defaults
 from evaluator.ego import EgoVehicle, InitialCondition
@@ -43,6 +43,8 @@ class ControlSetup:
     control_dt, plant_dt : the controller and plant steps [s].
     compiled : False runs a built-in controller from Python too, once per control step (the
         compiled inner loop's reference; the same numbers, slower).
+    controller_object : a ready controller to drive instead of building ``controller`` from
+        the registry (the Gymnasium agent of :mod:`evaluator.gym`); ``controller`` then only names it.
     """
 
     controller: str
@@ -57,6 +59,7 @@ class ControlSetup:
     control_dt: float = defaults.CONTROL_DT
     plant_dt: float = defaults.PLANT_DT
     compiled: bool = True
+    controller_object: Controller | None = None
 
     def model(self, mu: float) -> ControllerModel:
         """The controller's model: :attr:`controller_model`, or the true vehicle at friction ``mu`` [-]."""
@@ -73,7 +76,7 @@ class ControlSetup:
         return EgoVehicle(
             vehicle=self.vehicle, plant_model=self.plant,
             actuator=self.actuator or ActuatorParams.for_vehicle(self.vehicle),
-            controller=create_controller(self.controller, model, dict(self.gains or {})),
+            controller=self.controller_object or create_controller(self.controller, model, dict(self.gains or {})),
             sensors=make_sensors(self.sensing, self.noise, np.random.default_rng(self.seed), self.control_dt, model),
             path=path, friction=friction, speed=speed, plant_dt=self.plant_dt, control_dt=self.control_dt,
             initial=initial, log_rows=log_rows, traffic_aware=traffic_aware, compiled=self.compiled,
