@@ -335,11 +335,10 @@ def tracking_figure(reference: ReferenceRuns, figures_dir: Path, name: str, pape
         if not _ok(row) and len(series):
             path_axes.plot(series["x"].iloc[-1:], series["y"].iloc[-1:], "x", color=line.get_color(), ms=8)
     path_axes.set(xlabel="x [m]", ylabel="y [m]", title="paths")
-    span = max(np.ptp(reference_x), np.ptp(reference_y), 1.0) * (0.5 + Y_MARGIN)
-    centre = ((reference_x.max() + reference_x.min()) / 2, (reference_y.max() + reference_y.min()) / 2)
-    path_axes.set_xlim(centre[0] - span, centre[0] + span)
-    path_axes.set_ylim(centre[1] - span, centre[1] + span)
+    path_axes.ignore_existing_data_limits = True  # the limits of the reference path, not of a failed run
+    path_axes.update_datalim(np.column_stack([reference_x, reference_y]))
     path_axes.set_aspect("equal", adjustable="datalim")
+    path_axes.autoscale_view()
     _draw_runs(lateral_axes, reference.runs, "t", "lateral_error")
     _draw_runs(yaw_axes, reference.runs, "t", lambda series: series["yaw_rate"] - series["yaw_rate_ref"])
     lateral_axes.set(xlabel="t [s]", ylabel="lateral error [m]")
