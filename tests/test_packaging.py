@@ -2,6 +2,7 @@
 shipped campaigns by name, optional extras."""
 
 import shutil
+import sys
 import tomllib
 from pathlib import Path
 
@@ -131,3 +132,12 @@ def test_a_campaigns_scenario_paths_are_searched_first(tmp_path, monkeypatch):
     file.write_text("name: c\nscenario_paths: [nowhere]\nscenarios: [straight]\ncontrollers: [smc]\n")
     with pytest.raises(ConfigError, match=r"c.yaml: scenario_paths\[0\]: 'nowhere' is not a folder"):
         load_campaign(file)
+
+
+def test_dask_without_the_extra_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import dask.distributed now fails
+    out = tmp_path / "out"
+    assert main(["campaign", "quick", "--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip().endswith(
+        "needs dask, which is not installed; install the extra: pip install 'lateval[dask]'")
+    assert not out.exists()

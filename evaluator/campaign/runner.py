@@ -111,9 +111,11 @@ def default_jobs() -> int:
 
 class DaskCluster:
     """Runs on a Dask cluster: the scheduler at ``scheduler``, or a local cluster of ``jobs``
-    single-threaded worker processes when it is None."""
+    single-threaded worker processes when it is None. Without the ``[dask]`` extra it is a
+    ConfigError at construction (before anything is written)."""
 
     def __init__(self, scheduler: str | None, jobs: int) -> None:
+        self._distributed = require("dask.distributed", "dask", "running on Dask (--scheduler, execution.mode: dask)")
         self.scheduler = scheduler
         self.jobs = jobs
         self._client = None
@@ -121,8 +123,7 @@ class DaskCluster:
         self._futures: list = []
 
     def __enter__(self) -> "DaskCluster":
-        distributed = require("dask.distributed", "dask", "running on Dask (--scheduler, execution.mode: dask)")
-        Client, LocalCluster = distributed.Client, distributed.LocalCluster
+        Client, LocalCluster = self._distributed.Client, self._distributed.LocalCluster
         if self.scheduler is None:
             self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                          dashboard_address=None)
@@ -192,8 +193,8 @@ def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, 
     store = ResultStore(out_dir, campaign, specs)
     store.check()
     executed, resumed, interrupted, stopped, begun, bar = 0, 0, None, False, False, None
+    backend = DaskCluster(scheduler, jobs) if mode == "dask" else SupervisedPool(jobs)
     with _StopOnSignals(), FolderLock(out_dir, utc_now()):
-        backend = DaskCluster(scheduler, jobs) if mode == "dask" else SupervisedPool(jobs)
         try:
             with backend:
                 store.begin({"mode": mode, "jobs": jobs, "scheduler": scheduler})
