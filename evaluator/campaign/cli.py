@@ -95,9 +95,10 @@ def campaign_command(args: argparse.Namespace) -> int:
     elif not args.no_report and outcome.remaining == 0:
         _build_report(out_dir)
     if outcome.remaining == 0 and not outcome.stopped and (campaign.criteria or args.junit):
-        from evaluator.campaign.criteria import judge_campaign
+        from evaluator.campaign.junit import judge_campaign
 
-        if judge_campaign(campaign, out_dir, args.junit) and campaign.criteria and not outcome.failed:
+        if judge_campaign(campaign.name, campaign.criteria, out_dir, args.junit) and campaign.criteria \
+                and not outcome.failed:
             return ExitCode.CRITERIA_FAILED
     return ExitCode.RUN_ERRORS if outcome.failed else ExitCode.OK
 

@@ -11,15 +11,11 @@ change what runs or their ids; they judge the recorded rows of ``kpis.csv``.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 import pandas as pd
-
-if TYPE_CHECKING:
-    from evaluator.campaign.values import Campaign
 
 KPIS_FILE = "kpis.csv"
 
@@ -110,18 +106,3 @@ def run_failures(row: Mapping[str, Any], criteria: tuple[Criterion, ...]) -> lis
 def read_kpis(out_dir: Path) -> pd.DataFrame:
     """The rows of ``out_dir/kpis.csv`` with every cell as its text (empty for NaN)."""
     return pd.read_csv(Path(out_dir) / KPIS_FILE, dtype=str, keep_default_na=False)
-
-
-def judge_campaign(campaign: Campaign, out_dir: Path, junit: Path | None) -> int:
-    """Judge the recorded runs of ``campaign`` in ``out_dir`` by its criteria (and status),
-    write the JUnit report to ``junit`` when given, print one line; the number of failed runs."""
-    from evaluator.campaign.junit import write_junit
-
-    kpis = read_kpis(out_dir)
-    failed = sum(bool(run_failures(row, campaign.criteria)) for _, row in kpis.iterrows())
-    if junit is not None:
-        write_junit(junit, campaign.name, kpis, campaign.criteria)
-    bounds = ", ".join(criterion.text() for criterion in campaign.criteria) or "status ok"
-    print(f"criteria ({bounds}): {len(kpis) - failed} of {len(kpis)} runs pass"
-          f"{f'; JUnit report {junit}' if junit is not None else ''}", file=sys.stderr)
-    return failed

@@ -1,5 +1,6 @@
-"""A campaign's runs as a JUnit XML report (``evaluate campaign ... --junit FILE``), the format
-CI servers (GitLab, Jenkins, GitHub test reporters) read.
+"""A campaign's runs judged for CI: the verdict line after the runs and the JUnit XML report
+(``evaluate campaign ... --junit FILE``), the format CI servers (GitLab, Jenkins, GitHub test
+reporters) read.
 
 One ``<testsuite>`` named after the campaign; one ``<testcase>`` per run, ``classname`` the
 campaign and scenario, ``name`` the run's values of the axes the campaign sweeps (and its seed
@@ -11,12 +12,13 @@ the status or the violated criteria.
 from __future__ import annotations
 
 import math
+import sys
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import pandas as pd
 
-from evaluator.campaign.criteria import Criterion, as_float, run_failures
+from evaluator.campaign.criteria import Criterion, as_float, read_kpis, run_failures
 from evaluator.files import write_atomic
 
 AXIS_COLUMNS = ("scenario", "controller", "vehicle", "plant", "friction", "mu_known", "speed_profile",
@@ -60,4 +62,17 @@ def write_junit(path: Path, campaign: str, kpis: pd.DataFrame, criteria: tuple[C
     """Write the JUnit report to ``path`` (atomically); the number of failed test cases."""
     text, failed = junit_xml(campaign, kpis, criteria)
     write_atomic(Path(path), text)
+    return failed
+
+
+def judge_campaign(name: str, criteria: tuple[Criterion, ...], out_dir: Path, junit: Path | None) -> int:
+    """Judge the recorded runs in ``out_dir`` (campaign ``name``) by ``criteria`` and status,
+    write the JUnit report to ``junit`` when given, print one line; the number of failed runs."""
+    kpis = read_kpis(out_dir)
+    failed = sum(bool(run_failures(row, criteria)) for _, row in kpis.iterrows())
+    if junit is not None:
+        write_junit(junit, name, kpis, criteria)
+    bounds = ", ".join(criterion.text() for criterion in criteria) or "status ok"
+    print(f"criteria ({bounds}): {len(kpis) - failed} of {len(kpis)} runs pass"
+          f"{f'; JUnit report {junit}' if junit is not None else ''}", file=sys.stderr)
     return failed
