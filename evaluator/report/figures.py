@@ -274,22 +274,6 @@ def _skipped(title: str, reason: str) -> FigureEntry:
 # --- the figures ---------------------------------------------------------------------------
 
 
-<<<<<<< HEAD
-def tracking_figure(reference: ReferenceRuns, figures_dir: Path) -> FigureEntry:
-    """Paths, lateral error and yaw-rate error over time of every controller (Tagne Fig. 9),
-    drawn by :func:`draw_tracking`."""
-    title = f"Paths, lateral and yaw-rate errors, {reference.scenario} (cf. Tagne Fig. 9)"
-    if not reference.runs:
-        return _skipped(title, f"no time series at the reference condition ({'; '.join(reference.absent)})")
-    path = _save(draw_tracking(reference), figures_dir, _file_name("tracking", reference.scenario))
-    return FigureEntry(title, path, _reference_caption(
-        reference, "Top: centre-of-gravity paths and the reference path; middle: lateral error "
-                   "(left of the path positive); bottom: yaw rate minus reference yaw rate."))
-
-
-def draw_tracking(reference: ReferenceRuns) -> Any:
-    """The tracking figure of ``reference``'s runs (at least one) as a matplotlib Figure.
-=======
 def _ok(row: pd.Series) -> bool:
     return row["status"] == "ok"
 
@@ -308,21 +292,26 @@ def _draw_runs(panel: Any, runs: tuple[tuple[pd.Series, pd.DataFrame], ...], x: 
 
 
 def tracking_figure(reference: ReferenceRuns, figures_dir: Path, name: str, paper: bool = False) -> FigureEntry:
-    """Paths, lateral error and yaw-rate error over time of every controller (Tagne Fig. 9).
->>>>>>> e52753f (Figures for papers: PNG at 200 dpi and PDF for every figure; figures per swept friction and speed profile, evaluate report --where AXIS=VALUE chooses the condition; failed runs drawn to where they failed without setting the y-limits; log-scale intervals in the model-error figure (never below 0); paper figure numbers only in paper comparisons; evaluate plot RUN_DIR (path on the SUMO lane map via sumolib, lateral error, steering, speed). Wiring: report --where in campaign/cli.py, plot_cli in evaluator/cli.py COMMAND_MODULES)
-
-    The reference path is recovered from the longest run: the foot point is the centre of
-    gravity moved by ``-lateral_error`` along the path's left normal, the path heading being
-    ``yaw - heading_error``. The path panel's limits come from the reference path.
-    """
-<<<<<<< HEAD
-    figure, axes = _new_figure(3, 1, (7.5, 10.0))
-=======
+    """Paths, lateral error and yaw-rate error over time of every controller (Tagne Fig. 9),
+    drawn by :func:`draw_tracking`."""
     title = _title(f"Paths, lateral and yaw-rate errors, {name}", "Fig. 9", paper)
     if not reference.runs:
         return _skipped(title, f"no time series at the reference condition ({'; '.join(reference.absent)})")
+    path = _save(draw_tracking(reference), figures_dir, "tracking", name)
+    return FigureEntry(title, path, _reference_caption(
+        reference, "Top: centre-of-gravity paths and the reference path; middle: lateral error "
+                   "(left of the path positive); bottom: yaw rate minus reference yaw rate."))
+
+
+def draw_tracking(reference: ReferenceRuns) -> Any:
+    """The tracking figure of ``reference``'s runs (at least one) as a matplotlib Figure.
+
+    The reference path is recovered from the longest run that ended ok (else the longest):
+    the foot point is the centre of gravity moved by ``-lateral_error`` along the path's left
+    normal, the path heading being ``yaw - heading_error``. The path panel's limits come from
+    the reference path.
+    """
     figure, axes = new_figure(3, 1, (7.5, 10.0))
->>>>>>> e52753f (Figures for papers: PNG at 200 dpi and PDF for every figure; figures per swept friction and speed profile, evaluate report --where AXIS=VALUE chooses the condition; failed runs drawn to where they failed without setting the y-limits; log-scale intervals in the model-error figure (never below 0); paper figure numbers only in paper comparisons; evaluate plot RUN_DIR (path on the SUMO lane map via sumolib, lateral error, steering, speed). Wiring: report --where in campaign/cli.py, plot_cli in evaluator/cli.py COMMAND_MODULES)
     path_axes, lateral_axes, yaw_axes = axes[:, 0]
     longest = max((series for row, series in reference.runs if _ok(row)), key=len,
                   default=max((series for _, series in reference.runs), key=len))
@@ -346,14 +335,7 @@ def tracking_figure(reference: ReferenceRuns, figures_dir: Path, name: str, pape
     for panel in axes[:, 0]:
         panel.grid(alpha=0.3)
         panel.legend(fontsize="small")
-<<<<<<< HEAD
     return figure
-=======
-    path = _save(figure, figures_dir, "tracking", name)
-    return FigureEntry(title, path, _reference_caption(
-        reference, "Top: centre-of-gravity paths and the reference path; middle: lateral error "
-                   "(left of the path positive); bottom: yaw rate minus reference yaw rate."))
->>>>>>> e52753f (Figures for papers: PNG at 200 dpi and PDF for every figure; figures per swept friction and speed profile, evaluate report --where AXIS=VALUE chooses the condition; failed runs drawn to where they failed without setting the y-limits; log-scale intervals in the model-error figure (never below 0); paper figure numbers only in paper comparisons; evaluate plot RUN_DIR (path on the SUMO lane map via sumolib, lateral error, steering, speed). Wiring: report --where in campaign/cli.py, plot_cli in evaluator/cli.py COMMAND_MODULES)
 
 
 def steering_figure(reference: ReferenceRuns, figures_dir: Path, name: str, paper: bool = False) -> FigureEntry:
