@@ -330,6 +330,20 @@ def max_abs_longitudinal_jerk(trajectory: pd.DataFrame, settings: KpiSettings) -
     return float(np.max(np.abs(np.diff(_values(trajectory, "ax")) / np.diff(_values(trajectory, "t")))))
 
 
+def rms_sideslip_estimate_error(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Time-weighted RMS of ``meas_beta - beta`` [rad]: the sideslip the controller was given
+    (estimated, or the delayed truth) against the true sideslip of the same row, so the
+    sensing delay counts; 0 with ideal sensing."""
+    return _time_rms(_values(trajectory, "t"), _values(trajectory, "meas_beta") - _values(trajectory, "beta"))
+
+
+def rms_lateral_error_rate_estimate_error(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Time-weighted RMS of ``meas_lateral_error_rate - lateral_error_rate`` [m/s], counted
+    like :func:`rms_sideslip_estimate_error`."""
+    return _time_rms(_values(trajectory, "t"),
+                     _values(trajectory, "meas_lateral_error_rate") - _values(trajectory, "lateral_error_rate"))
+
+
 def lane_departure_count(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
     """Number of lane departures [-]: entries of ``lane_departure`` into the set state, a
     departure already under way at the first row counting as one."""
@@ -398,6 +412,11 @@ KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (
            max_friction_utilisation, ("ax", "ay", "mu")),
     KpiDef("max_abs_longitudinal_jerk", "m/s^3", "largest |longitudinal jerk|", max_abs_longitudinal_jerk,
            ("t", "ax")),
+    KpiDef("rms_sideslip_estimate_error", "rad", "time-weighted RMS error of the sideslip given to the controller",
+           rms_sideslip_estimate_error, ("t", "beta", "meas_beta")),
+    KpiDef("rms_lateral_error_rate_estimate_error", "m/s",
+           "time-weighted RMS error of the lateral-error rate given to the controller",
+           rms_lateral_error_rate_estimate_error, ("t", "lateral_error_rate", "meas_lateral_error_rate")),
     KpiDef("lane_departure_count", "-", "number of lane departures", lane_departure_count, ("lane_departure",)),
     KpiDef("collision_count", "-", "number of collisions", collision_count, ("collision",)),
     KpiDef("min_gap_to_leader", "m", "smallest gap to the leader", min_gap_to_leader, ("gap_leader",)),

@@ -35,11 +35,13 @@ def zoh(vehicle, mu, vx, dt=DT):
     return exp[:4, :4], exp[:4, 4:]
 
 
-def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0):
+def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, bias_step_std=0.0):
     """A drive on the exact linear model: speed 10 -> 30 m/s over 20 s, curvature 0.01 sin(2 pi t/12),
     steer = feed-forward (7) + a PD on the true error + a 0.005 rad, 0.7 Hz excitation.
     Inputs are held over each step (the filter's assumption); ``disturbance_std`` draws w_a, w_r
-    per step from ``default_rng(seed)``. Returns t, vx, rho, delta, x (x[k] at the end of step k)."""
+    per step from ``default_rng(seed)``, and ``bias_step_std`` [m/s^2] the steps of a random walk
+    added to w_a (the filter's persistent lateral acceleration a_b). Returns t, vx, rho, delta,
+    x (x[k] at the end of step k)."""
     rng = np.random.default_rng(seed)
     n = round(duration / DT)
     t = DT * np.arange(1, n + 1)
@@ -49,12 +51,14 @@ def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0):
     delta = np.empty(n)
     states = np.empty((n, 4))
     x = np.zeros(4)
+    bias = 0.0
     for k in range(n):
         feed_forward = (L + v.m * vx[k] ** 2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
         delta[k] = feed_forward - 0.04 * x[E] - 0.04 * x[E_DOT] + 0.005 * math.sin(2 * math.pi * 0.7 * t[k])
         phi, gamma = zoh(vehicle, mu, vx[k])
         w = rng.standard_normal(2) * np.asarray(disturbance_std)
-        x = phi @ x + gamma @ np.array([delta[k], rho[k], w[0], w[1]])
+        x = phi @ x + gamma @ np.array([delta[k], rho[k], w[0] + bias, w[1]])
+        bias += bias_step_std * rng.standard_normal()
         states[k] = x
     return t, vx, rho, delta, states
 
@@ -70,7 +74,7 @@ def run_filter(kf, data, noise_std=(0.0, 0.0, 0.0), seed=1, heading=True):
         kf.step(vx[k], delta[k], rho[k], states[k, R] + noise[0], states[k, E] + noise[1],
                 heading_error[k] + noise[2] if heading else None)
         estimates[k] = kf.state
-        variances[k] = np.diag(kf.covariance)
+        variances[k] = np.diag(kf.covariance)[:4]
     return estimates, variances
 
 
@@ -124,8 +128,8 @@ def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive)
     """Measurement noise only (the truth has no process noise). The filter's covariance assumes
     more noise than the truth has, so its variances bound the actual mean squared errors (a
     conservative Kalman filter); the RMS errors are asserted against those bounds and against
-    the numbers measured with seed 1 (beta 0.77 mrad, e_dot 0.020 m/s; at most 0.80 mrad and
-    0.021 m/s over seeds 0-5), with 25 % margin."""
+    the numbers measured with seed 1 (beta 0.39 mrad, e_dot 0.0076 m/s; at most 0.44 mrad and
+    0.0086 m/s over seeds 0-5), with 25 % margin."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     kf.reset(beta=0.02, yaw_rate=0.05, lateral_error_rate=0.3, lateral_error=0.2)
@@ -135,9 +139,9 @@ def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive)
     error_rms = rms(errors)
     bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
     assert np.all(error_rms <= bound)
-    assert error_rms[BETA] < 1.0e-3 and error_rms[E_DOT] < 0.026
+    assert error_rms[BETA] < 0.55e-3 and error_rms[E_DOT] < 0.011
     assert error_rms[BETA] < 0.1 * np.sqrt(np.mean(drive[4][:, BETA] ** 2))  # 10 % of beta's own RMS
-    # From a 20 mrad prior error: within 3.5 mrad of the truth after 0.2 s (3.0 measured), and
+    # From a 20 mrad prior error: within 3.5 mrad of the truth after 0.2 s (2.4 measured), and
     # within 3 of the filter's standard deviations throughout.
     assert np.abs(errors[20:, BETA]).max() < 3.5e-3
     assert np.all(np.abs(errors[:, BETA]) < 3 * np.sqrt(variances[:, BETA]))
@@ -149,7 +153,8 @@ def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise():
     sampling spread of 2800 correlated samples; measured 0.79-1.19 over six seeds)."""
     params = KalmanParams()
     disturbance_std = (params.lateral_accel_density / math.sqrt(DT), params.yaw_accel_density / math.sqrt(DT))
-    data = simulate(SEDAN, 1.0, disturbance_std=disturbance_std, seed=3)
+    data = simulate(SEDAN, 1.0, disturbance_std=disturbance_std, seed=3,
+                    bias_step_std=params.accel_bias_density * math.sqrt(DT))
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     estimates, variances = run_filter(kf, data, (params.yaw_rate_std, params.lateral_error_std,
                                                  params.heading_error_std))
@@ -157,12 +162,13 @@ def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise():
     assert np.all((0.7 < ratio) & (ratio < 1.4)), ratio
 
 
-@pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 2.5e-3), ({"Cf": 1.4}, 3.8e-3),
-                                                 ({"m": 1.2}, 3.3e-3)])
+@pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 3.4e-3), ({"Cf": 1.4}, 2.9e-3),
+                                                 ({"m": 1.2}, 2.4e-3)])
 def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
     """The paper's robustness case: the filter's model has a 40 % stiffness or 20 % mass error.
-    Bounds: the largest RMS beta error over seeds 0-3 (2.0, 3.1, 2.6 mrad; seed 1 gives 1.8,
-    3.1, 2.4) plus 25 %; all stay below 40 % of beta's own RMS (10 mrad on this drive)."""
+    Bounds: the largest RMS beta error over seeds 0-3 (2.7, 2.3, 1.9 mrad with the 5-state
+    filter; the 4-state one gave 2.0, 3.1, 2.6) plus 25 %; all stay below 40 % of beta's own
+    RMS (10 mrad on this drive)."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(with_model_error(SEDAN, error), 1.0, params, DT)
     estimates, _ = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std, params.heading_error_std))
@@ -174,7 +180,7 @@ def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
 def test_without_heading_error_beta_is_still_observable(drive):
     """Yaw rate and lateral error only (the paper's sensors): beta is seen through the tyre
     model; from a wrong prior the estimate still converges, within the filter's own bound
-    (0.75 mrad measured with seed 1, as with the heading error: see the module docstring)."""
+    (0.37 mrad measured with seed 1, 0.39 with the heading error: see the module docstring)."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     kf.reset(beta=0.02)
@@ -182,7 +188,7 @@ def test_without_heading_error_beta_is_still_observable(drive):
                                       heading=False)
     error_rms = rms(estimates - drive[4])
     assert np.all(error_rms <= np.sqrt(np.mean(variances[SETTLED:], axis=0)))
-    assert error_rms[BETA] < 1.0e-3
+    assert error_rms[BETA] < 0.5e-3
 
 
 def test_step_returns_the_estimate_and_its_spread():

@@ -17,7 +17,7 @@ DEFAULTS = KpiSettings()
 SUMO_COLUMNS = ("gap_leader", "ttc", "lane_departure", "collision")
 STATE_COLUMNS = ("x", "y", "yaw", "vx", "vy", "ax", "yaw_rate", "beta", "lateral_error", "lateral_error_rate",
                  "heading_error", "curvature_ref", "yaw_rate_ref", "steer_cmd", "steer", "ay", "s",
-                 "controller_time", "lane_departure", "collision")
+                 "controller_time", "lane_departure", "collision", "meas_beta", "meas_lateral_error_rate")
 
 
 def trajectory(t, **columns):
@@ -225,6 +225,19 @@ def test_empty_and_one_row_trajectories_give_nan():
     assert all(math.isnan(value) for value in compute_kpis(pd.DataFrame(), window=(0.0, 1.0)).values())
 
 
+def test_estimate_errors_are_time_weighted_rms_of_the_differences():
+    """A constant sideslip offset of 2 mrad and an e_dot error 0.01 sin(2 pi t) over whole
+    periods: RMS 2e-3 and 0.01/sqrt(2) (closed forms; trapezoid weights on 1001 points give the
+    sine's mean square within 1e-12 relative over ten whole periods)."""
+    t = np.linspace(0.0, 10.0, 1001)
+    beta = 0.01 * np.cos(t)
+    e_dot = 0.3 * np.sin(0.5 * t)
+    result = compute_kpis(trajectory(t, beta=beta, meas_beta=beta + 2e-3, lateral_error_rate=e_dot,
+                                     meas_lateral_error_rate=e_dot + 0.01 * np.sin(2 * np.pi * t)))
+    assert result["rms_sideslip_estimate_error"] == pytest.approx(2e-3, rel=1e-12)
+    assert result["rms_lateral_error_rate_estimate_error"] == pytest.approx(0.01 / math.sqrt(2), rel=1e-9)
+
+
 def test_sumo_free_run_gives_nan_only_for_sumo_kpis():
     t = np.arange(0.0, 10.0, 0.01)
     result = compute_kpis(trajectory(t, ay=np.sin(t), steer=0.01 * np.sin(t)).drop(columns=list(SUMO_COLUMNS)))
@@ -253,6 +266,7 @@ def test_registry_names_units_and_order_are_stable():
         "max_abs_steer", "max_abs_steer_rate", "rms_steer_rate", "steer_total_variation",
         "steer_chattering_index", "max_abs_lateral_acceleration", "max_abs_lateral_jerk",
         "max_abs_longitudinal_acceleration", "max_friction_utilisation", "max_abs_longitudinal_jerk",
+        "rms_sideslip_estimate_error", "rms_lateral_error_rate_estimate_error",
         "lane_departure_count", "collision_count", "min_gap_to_leader", "min_time_to_collision",
         "mean_controller_time", "max_controller_time"]
     assert list(RUN_KPIS) == ["wall_time", "real_time_factor"]

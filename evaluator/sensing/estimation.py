@@ -14,14 +14,26 @@ Process noise: an unmodelled lateral acceleration ``w_a`` [m/s^2] (it enters ``b
 this is where a wrong cornering stiffness or mass shows up. Each is white noise of the given
 density, held over a step, so the per-step variance is ``density^2 / dt``.
 
+Unmodelled lateral acceleration that persists: a fifth state ``a_b`` [m/s^2], entering like
+``w_a`` (``beta_dot += a_b/Vx``, ``e_ddot += a_b``) and driven by a random walk. On the
+nonlinear plant the linear tyres of the design model over-estimate the lateral force in a
+steady turn (by 0.14 m/s^2 at 3.6 m/s^2 on paper_circuit's long turn); without ``a_b`` the
+filter balanced that residual with a steady lateral-error innovation, i.e. a steady e_dot
+error of +0.009 m/s in left turns. The path's heading rate is taken as ``Vx rho``: that needs
+the path's curvature to be the derivative of its heading. The reference path's curvature is
+the Savitzky-Golay derivative and its heading the Savitzky-Golay value, which differ by up to
+4.7e-4 1/m where the curvature changes on paper_circuit (2.4 % of its largest curvature); fed
+the true heading rate instead, the filter's e_dot error falls from 62 % to 46 % of e_dot's RMS.
+
 Measurements: yaw rate ``r``, lateral error ``e`` and, when given, the heading error ``psi_e``
 through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
 ``psi_e = e_dot/Vx - beta``. Without the heading error ``beta`` is observable through the
 tyre model only (``e_ddot`` depends on ``beta`` through ``a11``); with it, ``beta`` is also tied
 to ``e_dot`` by kinematics. At the default noise levels that adds little, because ``e_dot``
 itself comes mostly from the 2 cm lateral-error measurement: on the drive of
-``tests/test_estimation.py`` the RMS sideslip error is 0.77 mrad with and 0.75 mrad without the
-heading error (exact model), 1.8 and 1.7 mrad with Cf -40 %, 3.1 and 3.6 mrad with Cf +40 %.
+``tests/test_estimation.py`` the RMS sideslip error is 0.39 mrad with and 0.37 mrad without the
+heading error (exact model); with the heading error 2.7 mrad with Cf -40 % and 2.3 mrad with
+Cf +40 %.
 
 Discretisation: exact zero-order hold at the current speed, every step. The dynamics of
 ``(beta, r)`` are the 2x2 matrix ``M``; ``e_dot`` and ``e`` are its first and second integrals,
@@ -60,32 +72,40 @@ class KalmanParams:
     yaw_rate_std : yaw-rate measurement noise [rad/s] (a MEMS gyro, about 0.3 deg/s).
     lateral_error_std : lateral-error measurement noise [m] (lane camera or RTK GNSS and map).
     heading_error_std : heading-error measurement noise [rad] (about 0.3 deg).
-    lateral_accel_density : density of the unmodelled lateral acceleration ``w_a``
-        [m s^-2 Hz^-1/2] (3 m/s^2 per sample at 100 Hz with the default 0.3).
-    yaw_accel_density : density of the unmodelled yaw acceleration ``w_r`` [rad s^-2 Hz^-1/2].
+    lateral_accel_density : density of the white lateral acceleration ``w_a``
+        [m s^-2 Hz^-1/2] (0.3 m/s^2 per sample at 100 Hz with the default 0.03).
+    yaw_accel_density : density of the white yaw acceleration ``w_r`` [rad s^-2 Hz^-1/2].
+    accel_bias_density : density of the random walk of the persistent lateral acceleration
+        ``a_b`` [m s^-2 s^-1/2] (a step of 0.01 m/s^2 per sample at 100 Hz with the default 0.1).
     initial_beta_std, initial_yaw_rate_std, initial_lateral_error_rate_std,
-    initial_lateral_error_std : standard deviations of the prior [rad, rad/s, m/s, m].
+    initial_lateral_error_std, initial_accel_bias_std : standard deviations of the prior
+        [rad, rad/s, m/s, m, m/s^2].
     min_speed : speed at which the model is evaluated below it [m/s].
 
     Notes
     -----
-    The two process densities were chosen for robustness to model error: on a synthetic 30 s
-    drive of the linear model (10 -> 30 m/s, curvature up to 0.01 1/m, the noise defaults
-    above), over filter models with Cf -40 %, -20 %, +40 %, Cr -40 % and m +20 %, the pair
-    (0.3, 0.1) keeps the worst RMS sideslip error near 3 mrad (0.8 mrad with the exact model);
-    lower densities trust the model more (0.2 mrad exact, 5 mrad worst), higher ones trust the
-    lateral-error measurement more and are worse everywhere.
+    The three process densities were chosen on paper_circuit (smc, the nonlinear plant, the
+    sensors' default noise and 20 ms delay, the filter replayed on the logged truth): the RMS
+    e_dot error against the truth at the measurement time, as a share of e_dot's own RMS, is
+    0.46 with the defaults on a path whose curvature is d(heading)/ds (0.62 on the shipped
+    path, see above; 1.06 with the former 4-state filter and densities 0.3 and 0.1),
+    0.88 and 0.74 with the filter's Cf wrong by -40 % and +40 % (1.59 and 2.20 before), the
+    sideslip error 0.43, 0.95 and 0.89 mrad (0.83, 1.0, 1.9 before); lower ``w_a`` and ``w_r``
+    densities trust the model more and lost robustness to a wrong Cf (ratio 5.0 at Cf +40 %
+    with 0.03, 0.01 and 0.03), higher ones let the 2 cm lateral-error noise through.
     """
 
     yaw_rate_std: float = 0.005
     lateral_error_std: float = 0.02
     heading_error_std: float = 0.005
-    lateral_accel_density: float = 0.3
+    lateral_accel_density: float = 0.03
     yaw_accel_density: float = 0.1
+    accel_bias_density: float = 0.1
     initial_beta_std: float = 0.02
     initial_yaw_rate_std: float = 0.05
     initial_lateral_error_rate_std: float = 0.5
     initial_lateral_error_std: float = 0.5
+    initial_accel_bias_std: float = 1.0
     min_speed: float = 1.0
 
     def __post_init__(self) -> None:
@@ -141,8 +161,15 @@ def _phi_down(z00: float, z01: float, z10: float, z11: float, phi: tuple[float, 
 
 # Indices of the filter's constant vector (:meth:`SideslipKalmanFilter.constants`).
 (K_SLIP_DAMPING, K_STIFFNESS_MOMENT, K_YAW_DAMPING, K_ACCEL_PER_STEER, K_YAW_ACCEL_PER_STEER, K_ACCEL_VAR,
- K_YAW_ACCEL_VAR, K_M, K_IZ, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR, K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR) = range(14)
-CONSTANTS_SIZE = 14
+ K_YAW_ACCEL_VAR, K_M, K_IZ, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR, K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR,
+ K_BIAS_VAR) = range(15)
+CONSTANTS_SIZE = 15
+ACCEL_BIAS = 4
+"""Index of the persistent lateral acceleration ``a_b`` [m/s^2] in the filter state."""
+STATE_SIZE = 5
+"""Filter states: the design model's BETA, R, E_DOT, E, then ACCEL_BIAS."""
+COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
+"""The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
 
 
 @njit(cache=True)
@@ -183,60 +210,69 @@ def transition(k: np.ndarray, vx: float):
 
 @njit(cache=True)
 def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float) -> None:
-    """Time update in place: ``x = Phi x + Gamma u``, ``P = Phi P Phi^T + Gamma_w Q Gamma_w^T``
-    (``P`` the upper triangle, row by row)."""
+    """Time update in place: ``x = F x + Gamma u``, ``P = F P F^T + Gamma_w Q Gamma_w^T`` plus
+    the random-walk step ``K_BIAS_VAR`` of ``a_b``. ``F`` is ``Phi`` with the bias held over
+    the step, so its bias column is the held lateral acceleration's column of ``Gamma``."""
     phi, gamma = transition(k, vx)
-    (f00, f01, _, _), (f10, f11, _, _), (g00, g01, _, _), (g10, g11, dt, _) = phi
-    (s0, c0, a0, y0), (s1, c1, a1, y1), (s2, c2, a2, y2), (s3, c3, a3, y3) = gamma
-    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
-    x[0] = f00 * x0 + f01 * x1 + s0 * delta
-    x[1] = f10 * x0 + f11 * x1 + s1 * delta
-    x[2] = g00 * x0 + g01 * x1 + x2 + s2 * delta + c2 * rho
-    x[3] = g10 * x0 + g11 * x1 + dt * x2 + x3 + s3 * delta + c3 * rho
-    P00, P01, P02, P03, P11, P12, P13, P22, P23, P33 = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9]
-    # T = Phi P, column by column (P symmetric).
-    T00, T10 = f00 * P00 + f01 * P01, f10 * P00 + f11 * P01
-    T20, T30 = g00 * P00 + g01 * P01 + P02, g10 * P00 + g11 * P01 + dt * P02 + P03
-    T01, T11 = f00 * P01 + f01 * P11, f10 * P01 + f11 * P11
-    T21, T31 = g00 * P01 + g01 * P11 + P12, g10 * P01 + g11 * P11 + dt * P12 + P13
-    T02, T12 = f00 * P02 + f01 * P12, f10 * P02 + f11 * P12
-    T22, T32 = g00 * P02 + g01 * P12 + P22, g10 * P02 + g11 * P12 + dt * P22 + P23
-    T03, T13 = f00 * P03 + f01 * P13, f10 * P03 + f11 * P13
-    T23, T33 = g00 * P03 + g01 * P13 + P23, g10 * P03 + g11 * P13 + dt * P23 + P33
-    # Phi P Phi^T = T Phi^T (upper triangle), plus the process noise.
+    n = STATE_SIZE
+    F = np.zeros((n, n))
+    for i in range(4):
+        for j in range(4):
+            F[i, j] = phi[i][j]
+        F[i, ACCEL_BIAS] = gamma[i][2]
+    F[ACCEL_BIAS, ACCEL_BIAS] = 1.0
+    old = x.copy()
+    for i in range(n):
+        value = 0.0
+        for j in range(n):
+            value += F[i, j] * old[j]
+        x[i] = value
+    for i in range(4):
+        x[i] += gamma[i][0] * delta + gamma[i][1] * rho
+    T = np.zeros((n, n))  # F P
+    for i in range(n):
+        for j in range(n):
+            value = 0.0
+            for m in range(n):
+                value += F[i, m] * P[m * n + j]
+            T[i, j] = value
     qa, qr = k[K_ACCEL_VAR], k[K_YAW_ACCEL_VAR]
-    P[0] = f00 * T00 + f01 * T01 + qa * a0 * a0 + qr * y0 * y0
-    P[1] = f10 * T00 + f11 * T01 + qa * a0 * a1 + qr * y0 * y1
-    P[2] = g00 * T00 + g01 * T01 + T02 + qa * a0 * a2 + qr * y0 * y2
-    P[3] = g10 * T00 + g11 * T01 + dt * T02 + T03 + qa * a0 * a3 + qr * y0 * y3
-    P[4] = f10 * T10 + f11 * T11 + qa * a1 * a1 + qr * y1 * y1
-    P[5] = g00 * T10 + g01 * T11 + T12 + qa * a1 * a2 + qr * y1 * y2
-    P[6] = g10 * T10 + g11 * T11 + dt * T12 + T13 + qa * a1 * a3 + qr * y1 * y3
-    P[7] = g00 * T20 + g01 * T21 + T22 + qa * a2 * a2 + qr * y2 * y2
-    P[8] = g10 * T20 + g11 * T21 + dt * T22 + T23 + qa * a2 * a3 + qr * y2 * y3
-    P[9] = g10 * T30 + g11 * T31 + dt * T32 + T33 + qa * a3 * a3 + qr * y3 * y3
+    for i in range(n):
+        for j in range(i, n):
+            value = 0.0
+            for m in range(n):
+                value += T[i, m] * F[j, m]
+            if i < 4 and j < 4:
+                value += qa * gamma[i][2] * gamma[j][2] + qr * gamma[i][3] * gamma[j][3]
+            P[i * n + j] = value
+            P[j * n + i] = value
+    P[ACCEL_BIAS * n + ACCEL_BIAS] += k[K_BIAS_VAR]
 
 
 @njit(cache=True)
-def correct(x: np.ndarray, P: np.ndarray, ph0: float, ph1: float, ph2: float, ph3: float, hph: float,
-            innovation: float, variance: float) -> None:
-    """Scalar measurement update in place, given ``P h`` [4], ``h^T P h`` and the innovation."""
-    s = hph + variance
-    k0, k1, k2, k3 = ph0 / s, ph1 / s, ph2 / s, ph3 / s
-    x[0] += k0 * innovation
-    x[1] += k1 * innovation
-    x[2] += k2 * innovation
-    x[3] += k3 * innovation
-    P[0] -= k0 * ph0
-    P[1] -= k0 * ph1
-    P[2] -= k0 * ph2
-    P[3] -= k0 * ph3
-    P[4] -= k1 * ph1
-    P[5] -= k1 * ph2
-    P[6] -= k1 * ph3
-    P[7] -= k2 * ph2
-    P[8] -= k2 * ph3
-    P[9] -= k3 * ph3
+def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float], measured: float,
+            variance: float) -> None:
+    """Scalar measurement update in place with the row ``h`` [STATE_SIZE]."""
+    n = STATE_SIZE
+    ph = np.zeros(n)
+    for i in range(n):
+        value = 0.0
+        for j in range(n):
+            value += P[i * n + j] * h[j]
+        ph[i] = value
+    s = variance
+    predicted = 0.0
+    for i in range(n):
+        s += h[i] * ph[i]
+        predicted += h[i] * x[i]
+    innovation = measured - predicted
+    for i in range(n):
+        x[i] += ph[i] / s * innovation
+    for i in range(n):
+        for j in range(i, n):
+            value = P[i * n + j] - ph[i] * ph[j] / s
+            P[i * n + j] = value
+            P[j * n + i] = value
 
 
 @njit(cache=True)
@@ -249,14 +285,11 @@ def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: 
     vx = max(vx, k[K_MIN_SPEED])
     if started:
         predict(k, x, P, vx, delta, rho)
-    correct(x, P, P[1], P[4], P[5], P[6], P[4], yaw_rate_meas - x[R], k[K_YAW_RATE_VAR])
-    correct(x, P, P[3], P[6], P[8], P[9], P[9], lateral_error_meas - x[E], k[K_LATERAL_ERROR_VAR])
+    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
+    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
     if use_heading:
-        # Row h = (-1, 0, 1/vx, 0): psi_e = e_dot/vx - beta.
-        w = 1.0 / vx
-        ph0, ph1, ph2, ph3 = w * P[2] - P[0], w * P[5] - P[1], w * P[7] - P[2], w * P[8] - P[3]
-        correct(x, P, ph0, ph1, ph2, ph3, w * ph2 - ph0, heading_error_meas - (w * x[E_DOT] - x[BETA]),
-                k[K_HEADING_ERROR_VAR])
+        # psi_e = e_dot/vx - beta (small angles).
+        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
 
 
 class SideslipKalmanFilter:
@@ -271,8 +304,8 @@ class SideslipKalmanFilter:
     Each :meth:`step` first predicts over the interval since the previous call with the speed,
     wheel angle and curvature it is given (held over that interval), then corrects with the
     measurements taken at its end. The first call after :meth:`reset` only corrects: the prior
-    is the estimate at that first sample. The state ``x`` [4], the covariance ``P`` (upper
-    triangle, 10) and ``started`` [1] are float vectors that :func:`kalman_step` updates.
+    is the estimate at that first sample. The state ``x`` [STATE_SIZE], the covariance ``P``
+    [COVARIANCE_SIZE, row-major] and ``started`` [1] are vectors that :func:`kalman_step` updates.
     """
 
     def __init__(self, vehicle: VehicleParams, mu: float, params: KalmanParams, dt: float) -> None:
@@ -292,33 +325,38 @@ class SideslipKalmanFilter:
         k[K_YAW_RATE_VAR] = params.yaw_rate_std**2
         k[K_LATERAL_ERROR_VAR] = params.lateral_error_std**2
         k[K_HEADING_ERROR_VAR] = params.heading_error_std**2
+        k[K_BIAS_VAR] = params.accel_bias_density**2 * dt
         self.constants = k
-        self.x = np.zeros(4)
-        self.P = np.zeros(10)
+        self.x = np.zeros(STATE_SIZE)
+        self.P = np.zeros(COVARIANCE_SIZE)
         self.started = np.zeros(1, dtype=np.bool_)
         self.reset()
 
     def reset(self, beta: float = 0.0, yaw_rate: float = 0.0, lateral_error_rate: float = 0.0,
-              lateral_error: float = 0.0) -> None:
-        """Set the prior to the given state [rad, rad/s, m/s, m] with the params' spread."""
+              lateral_error: float = 0.0, accel_bias: float = 0.0) -> None:
+        """Set the prior to the given state [rad, rad/s, m/s, m, m/s^2] with the params' spread."""
         p = self.params
-        self.x[:] = (beta, yaw_rate, lateral_error_rate, lateral_error)
-        self.P[:] = (p.initial_beta_std**2, 0.0, 0.0, 0.0,
-                     p.initial_yaw_rate_std**2, 0.0, 0.0,
-                     p.initial_lateral_error_rate_std**2, 0.0,
-                     p.initial_lateral_error_std**2)
+        self.x[:] = (beta, yaw_rate, lateral_error_rate, lateral_error, accel_bias)
+        spread = np.array([p.initial_beta_std, p.initial_yaw_rate_std, p.initial_lateral_error_rate_std,
+                           p.initial_lateral_error_std, p.initial_accel_bias_std])
+        self.P[:] = np.diag(spread**2).ravel()
         self.started[0] = False
 
     @property
     def state(self) -> tuple[float, float, float, float]:
         """Current estimate ``(beta, r, e_dot, e)``."""
-        return tuple(self.x.tolist())
+        return tuple(self.x[:ACCEL_BIAS].tolist())
+
+    @property
+    def accel_bias(self) -> float:
+        """Current estimate of the persistent lateral acceleration ``a_b`` [m/s^2]."""
+        return float(self.x[ACCEL_BIAS])
 
     @property
     def covariance(self) -> tuple[tuple[float, ...], ...]:
-        """Current error covariance, 4x4 in the state order ``BETA, R, E_DOT, E``."""
-        P00, P01, P02, P03, P11, P12, P13, P22, P23, P33 = self.P.tolist()
-        return ((P00, P01, P02, P03), (P01, P11, P12, P13), (P02, P12, P22, P23), (P03, P13, P23, P33))
+        """Current error covariance, STATE_SIZE x STATE_SIZE in the state order
+        ``BETA, R, E_DOT, E, ACCEL_BIAS``."""
+        return tuple(tuple(row) for row in self.P.reshape(STATE_SIZE, STATE_SIZE).tolist())
 
     def step(self, vx: float, delta: float, rho: float, yaw_rate_meas: float,
              lateral_error_meas: float, heading_error_meas: float | None = None) -> StateEstimate:
@@ -339,8 +377,9 @@ class SideslipKalmanFilter:
                     float(heading_error_meas) if use_heading else 0.0, use_heading)
         self.started[0] = True
         x, P = self.x, self.P
-        return StateEstimate(float(x[BETA]), float(x[R]), float(x[E_DOT]), float(x[E]), math.sqrt(P[0]),
-                             math.sqrt(P[7]))
+        n = STATE_SIZE
+        return StateEstimate(float(x[BETA]), float(x[R]), float(x[E_DOT]), float(x[E]),
+                             math.sqrt(P[BETA * n + BETA]), math.sqrt(P[E_DOT * n + E_DOT]))
 
     def transition(self, vx: float) -> tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]:
         """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s]
