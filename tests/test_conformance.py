@@ -46,3 +46,16 @@ def test_a_plugin_controller_drives_a_co_simulated_run(tmp_path, capsys):
                  "--offset", "0.3", "--duration", "10", "--out", str(out)]) == 0
     line = capsys.readouterr().out
     assert "straight test_proportional seed 0: ok" in line and (out / "timeseries.parquet").is_file()
+
+
+def test_evaluate_run_debug_prints_the_traceback_of_an_error_run(tmp_path, capsys):
+    """A plug-in raising at t = 1 s: exit 1, status error in the line; the traceback, which
+    names the raising method, only with --debug."""
+    args = ["run", "straight", "--controller", "test_raising", "--plugin", "faulty_plugin", "--duration", "2"]
+    assert main([*args, "--out", str(tmp_path / "plain")]) == 1
+    plain = capsys.readouterr()
+    assert "test_raising seed 0: error (RuntimeError: boom after one second)" in plain.out
+    assert "Traceback" not in plain.err
+    assert main([*args, "--out", str(tmp_path / "debug"), "--debug"]) == 1
+    debug = capsys.readouterr()
+    assert "Traceback (most recent call last)" in debug.err and "in fail" in debug.err

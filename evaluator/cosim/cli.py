@@ -46,6 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--traffic-aware", action="store_true", help="also keep a safe gap to the SUMO leader (IDM)")
     run.add_argument("--fcd", action="store_true", help="record SUMO FCD output (10 Hz) for `evaluate replay`")
     run.add_argument("--out", type=Path, help="output folder (default results/run_<scenario>_<controller>_<seed>)")
+    run.add_argument("--debug", action="store_true", help="print the full traceback of a run that ends in error")
     run.set_defaults(handler=run_command)
     replay = subparsers.add_parser("replay", help="replay a run's SUMO recording in sumo-gui")
     replay.add_argument("run_dir", type=Path)
@@ -89,6 +90,8 @@ def run_command(args: argparse.Namespace) -> int:
           f"max |e| {kpis['max_abs_lateral_error']:.3f} m, RMS e {kpis['rms_lateral_error']:.3f} m, "
           f"max |steer| {kpis['max_abs_steer']:.3f} rad, {result.sim_time:.1f} s simulated at "
           f"{kpis['real_time_factor']:.0f}x real time -> {out}")
+    if args.debug and result.traceback:
+        print(result.traceback, file=sys.stderr, end="")
     return 1 if result.status == Status.ERROR else 0
 
 
