@@ -281,7 +281,9 @@ def test_friction_speed_campaign_draws_every_friction_and_speed(grid_dir):
     assert "no model error of a single parameter" in report
     assert "The paper's claims" not in report and "Tagne Fig" not in report
     assert "### Steering angle, ring_wet_fast\n" in report
-    assert "Runs: friction wet (mu 0.7); speed_profile fast; seed 0." in report
+    # Each controller drawn at its representative seed: ii's ok seeds 0 and 2 (seed 1 diverged),
+    # the lower median of the two is seed 0; pbc_pi's error grows with the seed: median seed 1.
+    assert "Runs: friction wet (mu 0.7); speed_profile fast; representative seed ii 0, pbc_pi 1." in report
 
 
 def test_where_chooses_the_condition_drawn(grid_dir, tmp_path):
@@ -454,3 +456,19 @@ def test_a_campaign_where_most_runs_fail_still_compares_controllers(tmp_path):
     assert "| smc † | 3 | 3 collision | 0.06 |" in text and "| 20 | 500 |" in text
     assert "†: mean over the cell's runs that did not end ok" in text
     assert r"\dag{}" in (out / "summary.tex").read_text()
+
+
+def test_the_representative_run_has_the_common_status_and_the_median_error():
+    """Worked by hand: three seeds ok with max |e| 0.03, 0.01, 0.02 and one left_road: the ok
+    run of median error is seed 2 (0.02). Two left_road against one ok: the left_road run of the
+    lower median error (seed 1 of 0.9 and 2.5). A tie of one ok and one diverged: ok, the
+    earlier status."""
+    from evaluator.report.figures import representative_run
+
+    def runs(*cells):
+        return pd.DataFrame([{"seed": seed, "status": status, "max_abs_lateral_error": error}
+                             for seed, status, error in cells])
+
+    assert representative_run(runs((0, "ok", 0.03), (1, "ok", 0.01), (2, "ok", 0.02), (3, "left_road", 2.0)))["seed"] == 2
+    assert representative_run(runs((0, "ok", 0.01), (1, "left_road", 0.9), (2, "left_road", 2.5)))["seed"] == 1
+    assert representative_run(runs((0, "diverged", 3.1), (1, "ok", 0.05)))["seed"] == 1

@@ -9,8 +9,9 @@ Which runs are drawn: ``where`` (``evaluate report DIR --where friction=wet``) k
 with those axis values. Of what is left, every value of :data:`DRAWN_AXES` (friction, speed
 profile) that the campaign sweeps gets figures of its own (file names end with the values);
 every other axis is held at its reference value (:meth:`CampaignResults.at_reference`: the
-nominal model error, the first vehicle, ... in report order) and the time series are those of
-the first seed left. Failed runs are drawn up to where they failed, marked ``x`` there, but the
+nominal model error, the first vehicle, ... in report order) and each controller's time
+series is that of its representative seed (:func:`representative_run`: a run with the status
+most of its seeds ended with, of median max |lateral error| among those). Failed runs are drawn up to where they failed, marked ``x`` there, but the
 y-limits come from the runs that ended ok. The paper's figure numbers appear in titles only
 for a paper comparison (:func:`evaluator.report.claims.is_paper_comparison`).
 """
@@ -32,6 +33,7 @@ from evaluator.report.claims import is_paper_comparison
 from evaluator.report.results import AXES, CampaignResults, ReportError
 from evaluator.report.summary import condition_text
 from evaluator.report.tables import format_number
+from evaluator.status import Status
 
 DPI = 200
 """Resolution of the PNG files [dots per inch]; the PDF files are vector graphics."""
@@ -141,28 +143,43 @@ class ReferenceRuns:
 
 
 def reference_runs(results: CampaignResults, runs: pd.DataFrame, scenario: str) -> ReferenceRuns:
-    """Per controller of ``scenario`` in ``runs``, its run at the reference condition of the
-    axes other than scenario and controller, with the first seed."""
+    """Per controller of ``scenario`` in ``runs``, its representative run at the reference
+    condition of the axes other than scenario and controller."""
     in_scenario = runs[runs["scenario"] == scenario]
     at_reference = results.at_reference(in_scenario, REFERENCE_FREE)
-    chosen = at_reference.groupby("controller", sort=False).head(1)
-    found, absent = [], []
+    found, absent, seeds = [], [], {}
     for name in results.orders["controller"]:
         if name not in set(in_scenario["controller"]):
             continue
-        rows = chosen[chosen["controller"] == name]
+        rows = at_reference[at_reference["controller"] == name]
         if rows.empty:
             absent.append(f"{name} has no run at the reference condition")
             continue
-        row = rows.iloc[0]
+        row = representative_run(rows)
+        seeds[name] = row["seed"]
         series = results.timeseries(row["run_id"])
         if series is None:
             absent.append(f"{name}: run {row['run_id']} has no time-series file")
         else:
             found.append((row, series))
     first = at_reference.iloc[0]
-    condition = "; ".join(filter(None, (condition_text(results, first, REFERENCE_FREE), f"seed {first['seed']}")))
+    if len(set(seeds.values())) <= 1:
+        seed_text = f"seed {next(iter(seeds.values()), first['seed'])}"
+    else:
+        seed_text = "representative seed " + ", ".join(f"{name} {seed}" for name, seed in seeds.items())
+    condition = "; ".join(filter(None, (condition_text(results, first, REFERENCE_FREE), seed_text)))
     return ReferenceRuns(scenario, condition, tuple(found), tuple(absent))
+
+
+def representative_run(rows: pd.DataFrame) -> pd.Series:
+    """The run that stands for one controller's seeds: among the runs with the status most of
+    them ended with (ties: in the order of :class:`~evaluator.status.Status`), the one of median
+    max |lateral error| (the lower median for an even count; then the first seed)."""
+    statuses = rows["status"].value_counts()
+    order = [str(status) for status in Status]
+    common = min(statuses[statuses == statuses.max()].index, key=order.index)
+    candidates = rows[rows["status"] == common].sort_values(["max_abs_lateral_error", "seed"], kind="stable")
+    return candidates.iloc[(len(candidates) - 1) // 2]
 
 
 def make_figures(results: CampaignResults, summary: pd.DataFrame, out_dir: Path,
