@@ -5,10 +5,21 @@ its own processes (two versions of the package cannot share one), so both see th
 machine load; the load average is printed with the figures. Figures:
 
 - ``ego``: paper_circuit without traffic, the paper's estimated sensing, nonlinear plant at
-  1 kHz, controller at 100 Hz: the real-time factor of the simulated seconds of a whole
-  ``evaluate run`` process, ``(sim(90 s run) - sim(10 s run)) / (wall(90 s) - wall(10 s))``,
-  per built-in controller and for a plain-Python plug-in (``tests/plugins/proportional_plugin.py``);
-  the same from the processes' CPU time, which the other users of the machine disturb less.
+  1 kHz, controller at 100 Hz, per built-in controller and for a plain-Python plug-in
+  (``tests/plugins/proportional_plugin.py``): the real-time factor of the simulated seconds,
+  ``(sim(90 s run) - sim(10 s run)) / (T(90 s) - T(10 s))``, measured three ways:
+
+  - *process*: ``T`` is a whole ``evaluate run`` process (start-up, imports, run, KPIs,
+    Parquet file, run record). The 80 simulated seconds cost about as much as the start-up
+    jitter of a process, so ``--pairs`` (default 3) pairs of processes are run, interleaved
+    with the other tree's, and the figure is the median over the pairs of the difference,
+    with the range of the pairs' factors; from wall time and from the processes' CPU time
+    (user + system, which the other users of the machine disturb less);
+  - *in-process*: ``T`` is one call of the tree's own ``evaluate run`` entry point
+    (``evaluator.cli.main``: the run, its KPIs, the Parquet file and the run record) in one
+    process after a warm-up run, ``--repeats`` (default 5) pairs, median and range;
+  - *run only*: the same calls' own run time (the ``wall_time`` KPI of the run record, the
+    co-simulation loop without the KPIs and the files), median and range.
 - ``traffic``: highway_curves (about 100 vehicles) for 60 s, ``ii`` with ideal sensing,
   traffic-aware (with the paper's sensing the ego meets the traffic before 60 s): one process
   times the evaluator's run and SUMO alone on the same network, traffic, step and seed
@@ -20,17 +31,20 @@ machine load; the load average is printed with the figures. Figures:
 - ``jobs``: ``benchmarks/campaign_throughput.py`` (30 runs, ``--jobs 2`` against ``--jobs 1``;
   for this tree also on a Dask ``LocalCluster`` of two workers).
 
-Run: ``.venv/bin/python benchmarks/performance.py --before REV [--only ego,traffic,...]``
-(without ``--before``: this tree only).
+Run: ``.venv/bin/python benchmarks/performance.py --before REV [--only ego,traffic,...]
+[--controllers smc,ii,...] [--pairs 3] [--repeats 5]`` (without ``--before``: this tree only).
+The ego figures take about 20 s per controller and tree with the defaults.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -62,10 +76,15 @@ def timed(command: list[str], tree: Path, cwd: Path) -> tuple[float, float, str]
     return wall, cpu, done.stdout
 
 
+def run_argv(controller: str, extra: tuple[str, ...], duration: float, out: Path) -> list[str]:
+    """`evaluate run` arguments of the ego-only case (paper_circuit, estimated sensing)."""
+    return ["run", "paper_circuit", "--controller", controller, *extra, "--sensing", "estimated",
+            "--duration", str(duration), "--out", str(out)]
+
+
 def evaluate_run(tree: Path, work: Path, controller: str, extra: tuple[str, ...], duration: float):
-    """(wall [s], CPU [s], simulated [s], status line) of `evaluate run` on paper_circuit without traffic."""
-    command = [sys.executable, "-m", "evaluator.cli", "run", "paper_circuit", "--controller", controller, *extra,
-               "--sensing", "estimated", "--duration", str(duration), "--out", str(work / "run")]
+    """(wall [s], CPU [s], simulated [s], status line) of one `evaluate run` process."""
+    command = [sys.executable, "-m", "evaluator.cli", *run_argv(controller, extra, duration, work / "run")]
     wall, cpu, out = timed(command, tree, work)
     line = out.strip().splitlines()[-1]
     return wall, cpu, float(SIMULATED.search(line).group(1)), line
@@ -77,24 +96,81 @@ def registered(tree: Path, work: Path) -> set[str]:
     return {match.group(1) for match in re.finditer(r"^([A-Za-z0-9_]+)", out, re.MULTILINE)}
 
 
-def ego_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, str]]:
+MEASURE_IN_PROCESS = """
+import contextlib, io, json, statistics, sys, time
+from pathlib import Path
+from evaluator.cli import main
+argv = json.loads(sys.argv[1])
+repeats = int(sys.argv[2])
+def call(duration):
+    args = [duration if a == "DURATION" else a for a in argv]
+    wall, cpu = time.perf_counter(), time.process_time()
+    with contextlib.redirect_stdout(io.StringIO()):
+        main(args)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    record = json.loads((Path(args[args.index("--out") + 1]) / "run.json").read_text())
+    return wall, cpu, record["kpis"]["wall_time"], record["sim_time"], record["status"], record["message"]
+call("1")
+pairs = [(call("10"), call("90")) for _ in range(repeats)]
+print(json.dumps(pairs))
+"""
+
+
+def _factor(simulated: float, costs: list[float]) -> str:
+    """Real-time factor of the median cost, with the range of the samples' factors."""
+    median = statistics.median(costs)
+    if median <= 0:
+        return "negative (noise)"
+    factors = sorted(simulated / cost if cost > 0 else math.inf for cost in costs)
+    return f"{simulated / median:.0f}x ({factors[0]:.0f}-{factors[-1]:.0f})"
+
+
+def _failed(line: str) -> str:
+    return f"n/a: {line.split(':', 1)[1].split(';')[0].strip()}"
+
+
+def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pairs: int,
+                repeats: int) -> dict[str, dict[str, str]]:
     names = {label: registered(tree, work) for label, tree in trees.items()}
     for tree in trees.values():
         evaluate_run(tree, work, "smc", (), 1.0)  # fill the numba cache
     rows: dict[str, dict[str, str]] = {}
     for controller, extra in EGO_CASES:
-        for label, tree in trees.items():
-            if controller not in names[label]:
-                rows.setdefault(controller, {})[label] = "not registered"
-                continue
-            short = evaluate_run(tree, work, controller, extra, 10.0)
-            long = evaluate_run(tree, work, controller, extra, 90.0)
+        if controller not in controllers:
+            continue
+        label_of = f"{controller} ({' '.join(extra)})" if extra else controller
+        present = [label for label in trees if controller in names[label]]
+        for label in trees:
+            if label not in present:
+                for kind in ("process", "in-process", "run only"):
+                    rows.setdefault(f"ego {kind}: {label_of}", {})[label] = "not registered"
+        samples: dict[str, list] = {label: [] for label in present}
+        for _ in range(pairs):
+            for label in present:
+                samples[label].append((evaluate_run(trees[label], work, controller, extra, 10.0),
+                                       evaluate_run(trees[label], work, controller, extra, 90.0)))
+        for label in present:
+            short, long = samples[label][0]
             simulated = long[2] - short[2]
             if simulated < 10.0:
-                rows.setdefault(controller, {})[label] = f"n/a: {long[3].split(':', 1)[1].split(';')[0].strip()}"
+                for kind in ("process", "in-process", "run only"):
+                    rows.setdefault(f"ego {kind}: {label_of}", {})[label] = _failed(long[3])
                 continue
-            rows.setdefault(controller, {})[label] = (f"{simulated / (long[0] - short[0]):.0f}x wall, "
-                                                      f"{simulated / (long[1] - short[1]):.0f}x CPU")
+            wall = [b[0] - a[0] for a, b in samples[label]]
+            cpu = [b[1] - a[1] for a, b in samples[label]]
+            rows.setdefault(f"ego process: {label_of}", {})[label] = (
+                f"{_factor(simulated, wall)} wall, {_factor(simulated, cpu)} CPU")
+            argv = run_argv(controller, extra, 0.0, work / "inproc")
+            argv[argv.index("--duration") + 1] = "DURATION"
+            _, _, out = timed([sys.executable, "-c", MEASURE_IN_PROCESS, json.dumps(argv), str(repeats)],
+                              trees[label], work)
+            calls = json.loads(out.strip().splitlines()[-1])
+            simulated = calls[0][1][3] - calls[0][0][3]
+            rows.setdefault(f"ego in-process: {label_of}", {})[label] = (
+                f"{_factor(simulated, [b[0] - a[0] for a, b in calls])} wall, "
+                f"{_factor(simulated, [b[1] - a[1] for a, b in calls])} CPU")
+            rows.setdefault(f"ego run only: {label_of}", {})[label] = (
+                f"{_factor(simulated, [b[2] - a[2] for a, b in calls])} wall")
     return rows
 
 
@@ -209,6 +285,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", metavar="REV", help="git revision to compare against (default: none)")
     parser.add_argument("--only", default=",".join(FIGURES), help=f"comma-separated subset of {', '.join(FIGURES)}")
+    parser.add_argument("--controllers", default=",".join(case[0] for case in EGO_CASES),
+                        help="comma-separated ego cases (default: all)")
+    parser.add_argument("--pairs", type=int, default=3, help="pairs of ego processes per tree (default %(default)s)")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="pairs of in-process ego runs per tree (default %(default)s)")
     args = parser.parse_args()
     wanted = args.only.split(",")
     with tempfile.TemporaryDirectory(prefix="lateval_perf_") as folder:
@@ -223,8 +304,8 @@ def main() -> None:
         trees["after"] = TREE
         print(f"load average at the start: {os.getloadavg()[0]:.2f} (2 cores; others use the machine)")
         table: dict[str, dict[str, str]] = {}
-        functions = {"ego": ego_figures, "traffic": traffic_figures, "fixed": fixed_figures, "help": help_figures,
-                     "jobs": jobs_figures}
+        functions = {"ego": lambda t, w: ego_figures(t, w, args.controllers.split(","), args.pairs, args.repeats),
+                     "traffic": traffic_figures, "fixed": fixed_figures, "help": help_figures, "jobs": jobs_figures}
         for name in FIGURES:
             if name in wanted:
                 table.update(functions[name](trees, work))
