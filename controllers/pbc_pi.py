@@ -75,3 +75,11 @@ class PassivityPI(LawController):
 
 
 NAME, CONTROLLER, GAINS = "pbc_pi", PassivityPI, PBCGains
+
+MARGIN_GAINS = {"lam": 0.5, "kP": 0.34, "kI": 0.34}
+"""Gain overrides of the shipped variant ``pbc_pi_margin`` (``campaigns/paper_comparison.yaml``,
+``campaigns/friction_speed.yaml``), chosen by :func:`evaluator.analysis.pbc_gain.margin_gains`
+for the sedan on a dry road over 5-30 m/s (paper_circuit's speeds) with the default 0.05 s
+steering lag and the 20 ms sensing delay: a gain margin of 2 on both sides at every speed is
+reached by no ``lam`` from 8 down to 1 and, at ``lam = 0.5``, by ``kP = kI`` in 0.336-0.351;
+0.34 rounds into it. The schedule ``k0``, ``emax`` stays the paper's."""

@@ -1,6 +1,7 @@
 """Transfer functions, mu0, Routh and closed-loop poles against independent computations."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -10,9 +11,10 @@ from scipy.optimize import brentq
 
 from controllers.base import ControllerModel
 from controllers.ii import IIGains
-from controllers.pbc_pi import PBCGains
+from controllers.pbc_pi import MARGIN_GAINS, PBCGains
 from controllers.smc import SMCGains
 from evaluator.analysis.passivity import min_re_h0, mu0
+from evaluator.analysis.pbc_gain import MARGIN, gain_margin, margin_window, stable_gains
 from evaluator.analysis.stability import (ii_error_polynomial, ii_loop_poles, pbc_pi_loop_poles, routh_table,
                                           smc_sliding_poles)
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model, h0, h0_coefficients, h1, hz
@@ -222,7 +224,7 @@ def test_cli_prints_mu0_for_the_default_vehicle_from_10_to_40(capsys):
     rows = {}
     for line in out:
         parts = line.split()
-        if len(parts) == 2 and all(p.replace(".", "", 1).isdigit() for p in parts):
+        if len(parts) == 3 and all(p.replace(".", "", 1).isdigit() for p in parts):
             rows[float(parts[0])] = float(parts[1])
     assert sorted(rows) == [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0]
     for vx, value in rows.items():
@@ -261,3 +263,114 @@ def test_cli_gives_the_controllers_the_wrong_model(capsys):
     ii_line = next(line for line in out.splitlines() if line.strip().startswith("ii "))
     assert f"{poles[0].real:.4g}" in ii_line
     assert f"{mu0(BMW, 30.0):.5f}" in out
+
+
+# ------------------------------------------------------------------ PBC-PI stable gains
+
+REVIEW_MIN_GAIN = {10.0: 0.0158, 20.0: 0.0241, 30.0: 0.107, 40.0: 0.183}
+"""Smallest kP = kI making the PBC-PI loop (ke = 1, lam = 8) stable on the design model, sedan,
+mu = 1, from the independent review quoted in issue 11, given to three significant figures:
+ours must round to the same figures."""
+
+
+def _three_figures(value):
+    return float(f"{value:.3g}")
+
+
+def hand_built_pbc_loop(vehicle, mu, vx, lam, gain):
+    """(beta, r, e_dot, e, int z) under delta = -gain (z + int z), z = e_dot + lam e, written
+    out from Tagne (1) and (3) without the code's design model."""
+    v = vehicle
+    a11 = -mu * (v.Cf + v.Cr) / (v.m * vx)
+    a12 = -1.0 - mu * (v.Lf * v.Cf - v.Lr * v.Cr) / (v.m * vx**2)
+    a21 = -mu * (v.Lf * v.Cf - v.Lr * v.Cr) / v.Iz
+    a22 = -mu * (v.Lf**2 * v.Cf + v.Lr**2 * v.Cr) / (v.Iz * vx)
+    b1, b2 = mu * v.Cf / (v.m * vx), mu * v.Lf * v.Cf / v.Iz
+    delta = -gain * np.array([0.0, 0.0, 1.0, lam, 1.0])  # steer per state
+    rows = np.array([[a11, a12, 0, 0, 0], [a21, a22, 0, 0, 0], [vx * a11, vx * (a12 + 1), 0, 0, 0],
+                     [0, 0, 1, 0, 0], [0, 0, 1, lam, 0]], dtype=float)
+    return rows + np.outer([b1, b2, vx * b1, 0.0, 0.0], delta)
+
+
+def test_pbc_pi_min_stable_gain_matches_the_independent_review():
+    for vx, figure in REVIEW_MIN_GAIN.items():
+        stable = stable_gains(SEDAN, 1.0, vx, PBCGains())
+        assert stable.is_interval and math.isinf(stable.intervals[0][1])
+        assert _three_figures(stable.minimum) == figure
+        # The boundary is where the hand-built loop's largest real part crosses zero.
+        below = np.linalg.eigvals(hand_built_pbc_loop(SEDAN, 1.0, vx, 8.0, stable.minimum * (1 - 1e-6)))
+        above = np.linalg.eigvals(hand_built_pbc_loop(SEDAN, 1.0, vx, 8.0, stable.minimum * (1 + 1e-6)))
+        assert below.real.max() > 0 > above.real.max()
+    poles = np.linalg.eigvals(hand_built_pbc_loop(SEDAN, 1.0, 20.0, 8.0, 0.015))
+    np.testing.assert_allclose(np.sort_complex(poles[poles.real > 0]), [0.162 - 3.820j, 0.162 + 3.820j], atol=5e-4)
+
+
+def test_pbc_pi_loop_matrix_is_the_hand_built_one():
+    g = PBCGains(lam=3.0, kP=0.2, kI=0.2)
+    np.testing.assert_allclose(np.sort_complex(pbc_pi_loop_poles(SEDAN, 0.8, 17.0, g)),
+                               np.sort_complex(np.linalg.eigvals(hand_built_pbc_loop(SEDAN, 0.8, 17.0, 3.0, 0.2))),
+                               rtol=1e-9)
+
+
+def test_gain_boundaries_with_lag_and_delay_are_the_exact_delay_gain_margins():
+    """With the 0.05 s lag and a 20 ms delay the loop is stable for g between the gains
+    1/|L(jw)| at the two frequencies where L(s) = (1 + 1/s) Hz(s) e^(-sT)/(tau s + 1), exact
+    delay, crosses the negative real axis (the code uses a Pade approximation); within 0.2 %."""
+    lam, vx, tau, delay = 8.0, 20.0, 0.05, 0.02
+    k = h0_coefficients(SEDAN, 1.0, vx)
+
+    def loop(w):
+        s = 1j * w
+        h0_value = (k.a * s**2 + k.b * s + k.c) / (s**2 + k.d * s + k.f)
+        return (1 + 1 / s) * h0_value * (s + lam) / s**2 * np.exp(-s * delay) / (tau * s + 1)
+
+    grid = np.logspace(-1, 2, 3001)  # up to 100 rad/s: above, the delay alone turns the phase (small |L|)
+    imag = loop(grid).imag
+    crossings = [brentq(lambda w: loop(w).imag, grid[i], grid[i + 1]) for i in np.flatnonzero(np.diff(np.sign(imag)))
+                 if loop(grid[i]).real < 0]
+    assert len(crossings) == 2
+    expected = sorted(1.0 / abs(loop(w)) for w in crossings)
+    stable = stable_gains(SEDAN, 1.0, vx, PBCGains(), actuator_lag=tau, delay=delay)
+    assert stable.is_interval
+    np.testing.assert_allclose(stable.intervals[0], expected, rtol=2e-3)
+
+
+def test_a_stable_set_that_is_not_an_interval_is_reported():
+    """lam = 0.5 at 30 m/s with the lag and the delay: two stable windows (see the stability map)."""
+    stable = stable_gains(SEDAN, 1.0, 30.0, PBCGains(lam=0.5), actuator_lag=0.05, delay=0.02)
+    assert len(stable.intervals) == 2 and not stable.is_interval
+    (_, gap_low), (gap_high, _) = stable.intervals
+    middle = math.sqrt(gap_low * gap_high)
+    assert pbc_pi_loop_poles(SEDAN, 1.0, 30.0, PBCGains(lam=0.5, kP=middle, kI=middle), 1.0, 0.05, 0.02).real.max() > 0
+    assert not stable.contains(middle) and stable.contains(gap_low * 0.99)
+
+
+def test_shipped_margin_gains_keep_a_margin_of_two_where_larger_lam_cannot():
+    speeds = np.arange(5.0, 30.01, 1.0)
+    shipped = PBCGains(**MARGIN_GAINS)
+    sets = [stable_gains(SEDAN, 1.0, vx, shipped, actuator_lag=0.05, delay=0.02) for vx in speeds]
+    assert min(gain_margin(s, shipped.kP) for s in sets) >= MARGIN
+    assert shipped.kP == shipped.kI
+    larger = [stable_gains(SEDAN, 1.0, vx, PBCGains(lam=1.0), actuator_lag=0.05, delay=0.02) for vx in speeds]
+    assert margin_window(larger, MARGIN) == ()
+
+
+def test_cli_json_is_one_object_with_the_review_figures(capsys):
+    assert main(["analyze", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    gains = {row["speed"]: row["gain"] for row in result["pbc_pi_min_stable_gain"]}
+    for vx, figure in REVIEW_MIN_GAIN.items():
+        assert _three_figures(gains[vx]) == figure
+    assert [row["speed"] for row in result["mu0"]] == [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0]
+    assert result["mu0"][0]["mu0"] == pytest.approx(mu0(SEDAN, 10.0), rel=1e-12)
+    assert result["positive_real"]["h0_strongly_spr"] is True and result["positive_real"]["hz_positive_real"] is False
+    unstable = [pair for pair in result["poles"]["pbc_pi"] if pair[0] > 0]
+    np.testing.assert_allclose(sorted(unstable), [[0.1617, -3.8203], [0.1617, 3.8203]], atol=1e-3)
+    assert result["poles"]["smc"]["surface"] == [[-8.0, 0.0]]
+    assert len(result["poles"]["ii"]) == 5 and all(len(pair) == 2 for pair in result["poles"]["ii"])
+
+
+def test_cli_stability_map_writes_png_and_pdf(tmp_path, capsys):
+    assert main(["analyze", "--stability-map", str(tmp_path / "map"), "--speeds", "20:20:1"]) == 0
+    assert (tmp_path / "map.png").stat().st_size > 10000 and (tmp_path / "map.pdf").is_file()
+    assert "min kP = kI" in capsys.readouterr().out

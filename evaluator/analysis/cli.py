@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from evaluator.errors import ConfigError
@@ -43,6 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--model-error", action="append", default=[], metavar="FIELD=FACTOR",
                         help="multiply a field of the controllers' model, e.g. Cf=0.6 (repeatable)")
     parser.add_argument("--model-mu", default=None, metavar="MU", help="friction the controllers assume (default: --mu)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object (mu0, positive realness, poles as [re, im], the PBC-PI minimum "
+                             "stable gain per speed) instead of the text")
+    parser.add_argument("--stability-map", type=Path, metavar="STEM",
+                        help="also draw the PBC-PI stable region over kP = kI and speed into STEM.png and STEM.pdf")
     parser.set_defaults(handler=run_analyze)
 
 
@@ -123,12 +129,24 @@ def _stability_verdict(poles: np.ndarray) -> str:
     return "stable" if bool((poles.real < 0).all()) else "UNSTABLE"
 
 
-def run_analyze(args: argparse.Namespace) -> int:
+def _pairs(values: np.ndarray) -> list[list[float]]:
+    """Complex numbers as ``[re, im]`` pairs (JSON has no complex type)."""
+    return [[float(v.real), float(v.imag)] for v in values]
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def analysis(args: argparse.Namespace) -> dict:
+    """Everything ``evaluate analyze`` reports, as the object ``--json`` prints (the text output
+    is drawn from it). Poles as ``[re, im]`` pairs [1/s]; a missing or infinite value is null."""
     from controllers.base import ControllerModel
     from controllers.ii import IIGains
     from controllers.pbc_pi import PBCGains
     from controllers.smc import SMCGains
     from evaluator.analysis.passivity import min_re_h0, mu0
+    from evaluator.analysis.pbc_gain import stable_gains
     from evaluator.analysis.stability import (ii_error_polynomial, ii_loop_poles, pbc_pi_loop_poles,
                                               routh_table, smc_sliding_poles)
     from evaluator.analysis.transfer import h0_coefficients
@@ -140,46 +158,110 @@ def run_analyze(args: argparse.Namespace) -> int:
     model_mu = mu if args.model_mu is None else parse_mu("--model-mu", args.model_mu)
     model_errors = parse_model_errors(args.model_error)
     model = ControllerModel(with_model_error(plant, model_errors), model_mu)
-    mu_max = MAX_FRICTION
-
-    print(f"vehicle {plant.name} ({plant.source})")
-    print()
-    print(f"mu0: H0 = delta~ -> e_ddot is strongly strictly positive real for mu0 < mu <= {mu_max:g}"
-          " (Tagne Prop. 5)")
-    print(f"{'Vx [m/s]':>10}  {'mu0 [-]':>10}")
-    for vx in speeds:
-        value = mu0(plant, vx, mu_max)
-        print(f"{vx:>10.4g}  {value:>10.5f}" if math.isfinite(value) else f"{vx:>10.4g}  {'> ' + format(mu_max, 'g'):>10}")
-    print()
 
     k = h0_coefficients(plant, mu, speed)
     minimum = min_re_h0(plant, mu, speed)
-    where = "w -> inf" if math.isinf(minimum.omega) else f"w = {minimum.omega:.4g} rad/s"
-    print(f"at Vx = {speed:g} m/s, mu = {mu:g}:")
-    print(f"  H0 = (a s^2 + b s + c)/(s^2 + d s + f), (37): a = {k.a:.6g}, b = {k.b:.6g}, c = {k.c:.6g},"
-          f" d = {k.d:.6g}, f = {k.f:.6g}")
-    print(f"  min Re H0(jw) = {minimum.value:.6g} m/s^2/rad at {where}; Re H0(j inf) = a = {minimum.at_infinity:.6g};"
-          f" H0 Hurwitz: {'yes' if minimum.hurwitz else 'no'}; strongly SPR: {'yes' if minimum.strongly_spr else 'no'}")
-
     ii, pbc, smc = IIGains(), PBCGains(), SMCGains()
     polynomial = ii_error_polynomial(ii)
     table = routh_table(polynomial)
-    verdict = ("Hurwitz" if table.hurwitz else f"not Hurwitz ({table.rhp_roots} right half-plane roots)"
-               if table.complete else "not Hurwitz (a zero in the first column)")
-    print(f"  I&I error polynomial (29), lam = {ii.lam:g}, K1 = {ii.K1:g}, K2 = {ii.K2:g}: {_format_polynomial(polynomial)}")
-    print(f"  Routh first column: {', '.join(f'{x:.6g}' for x in table.first_column)} -> {verdict}")
+    sliding = smc_sliding_poles(plant, mu, speed, smc)
+    min_gain = []
+    for vx in speeds:
+        stable = stable_gains(plant, mu, vx, pbc)
+        min_gain.append({"speed": vx, "gain": _finite_or_none(stable.minimum), "interval": stable.is_interval,
+                         "stable_set": [[low, _finite_or_none(high)] for low, high in stable.intervals]})
+    return {
+        "vehicle": plant.name, "source": plant.source, "speed": speed, "mu": mu, "mu_max": MAX_FRICTION,
+        "controller_model": {"model_errors": model_errors, "mu": model_mu},
+        "mu0": [{"speed": vx, "mu0": _finite_or_none(mu0(plant, vx, MAX_FRICTION))} for vx in speeds],
+        "h0": {"a": k.a, "b": k.b, "c": k.c, "d": k.d, "f": k.f},
+        "positive_real": {
+            "h0_hurwitz": minimum.hurwitz, "h0_min_re": minimum.value, "h0_min_re_omega": _finite_or_none(minimum.omega),
+            "h0_re_at_infinity": minimum.at_infinity, "h0_strongly_spr": minimum.strongly_spr,
+            # Hz = H0 (s + lam)/s^2: a double pole at s = 0 whenever H0(0) lam != 0, never positive real.
+            "hz_positive_real": k.c * pbc.lam == 0.0,
+        },
+        "ii_routh": {"polynomial": list(polynomial), "first_column": list(table.first_column),
+                     "complete": table.complete, "hurwitz": table.hurwitz, "rhp_roots": table.rhp_roots},
+        "poles": {
+            "smc": {"surface": [[sliding.surface, 0.0]], "zero_dynamics": _pairs(sliding.zero_dynamics)},
+            "ii": _pairs(ii_loop_poles(plant, mu, speed, model, ii)),
+            "pbc_pi": _pairs(pbc_pi_loop_poles(plant, mu, speed, pbc, 1.0)),
+            "pbc_pi_ke_max": _pairs(pbc_pi_loop_poles(plant, mu, speed, pbc, pbc.ke_max)),
+        },
+        "gains": {"ii": {"lam": ii.lam, "K1": ii.K1, "K2": ii.K2}, "smc": {"lam": smc.lam},
+                  "pbc_pi": {"lam": pbc.lam, "kP": pbc.kP, "kI": pbc.kI, "ke_max": pbc.ke_max}},
+        "pbc_pi_min_stable_gain": min_gain,
+    }
+
+
+def _complex(pairs: list[list[float]]) -> np.ndarray:
+    import numpy as np
+
+    return np.array([complex(re, im) for re, im in pairs])
+
+
+def run_analyze(args: argparse.Namespace) -> int:
+    result = analysis(args)
+    if args.stability_map is not None:
+        from evaluator.report.stability_map import draw_stability_map
+
+        draw_stability_map(vehicle_preset(args.vehicle), result["mu"], args.stability_map)
+    if args.json:
+        from evaluator.files import strict_json
+
+        print(strict_json(result), end="")
+        return 0
+    _print_text(result)
+    return 0
+
+
+def _print_text(result: dict) -> None:
+    mu, speed, mu_max = result["mu"], result["speed"], result["mu_max"]
+    print(f"vehicle {result['vehicle']} ({result['source']})")
+    print()
+    print(f"mu0: H0 = delta~ -> e_ddot is strongly strictly positive real for mu0 < mu <= {mu_max:g}"
+          " (Tagne Prop. 5);")
+    print(f"PBC-PI: the smallest kP = kI [rad s/m] that makes its loop (ke = 1) stable on the design model at mu = {mu:g}")
+    print(f"{'Vx [m/s]':>10}  {'mu0 [-]':>10}  {'min kP = kI':>12}")
+    for row, gain in zip(result["mu0"], result["pbc_pi_min_stable_gain"]):
+        value = row["mu0"]
+        mu0_text = f"{value:.5f}" if value is not None else "> " + format(mu_max, "g")
+        gain_text = f"{gain['gain']:.4g}" if gain["gain"] is not None else "none"
+        note = "" if gain["interval"] else "  (stable set not an interval: " + ", ".join(
+            f"[{low:.4g}, {high:.4g}]" if high is not None else f"[{low:.4g}, inf)" for low, high in gain["stable_set"]) + ")"
+        print(f"{row['speed']:>10.4g}  {mu0_text:>10}  {gain_text:>12}{note}")
     print()
 
-    print(f"closed-loop poles [1/s] on the design model (plant {plant.name}, mu = {mu:g};"
-          f" controller model {', '.join(f'{f} x{v:g}' for f, v in model_errors.items()) or 'exact'},"
-          f" mu = {model_mu:g}), default gains:")
-    rows = [("ii", ii_loop_poles(plant, mu, speed, model, ii), "linear, states (beta, r, e_dot, e, int e)")]
-    for label, ke in (("pbc_pi", 1.0), ("pbc_pi", pbc.ke_max)):
-        note = "linearised at e = 0, ke = 1" if ke == 1.0 else f"ke frozen at its maximum {ke:.4g}"
-        rows.append((label, pbc_pi_loop_poles(plant, mu, speed, pbc, ke), note))
-    for label, poles, note in rows:
-        print(f"  {label:<7} {_stability_verdict(poles):<9} {_format_poles(poles)}   ({note})")
-    sliding = smc_sliding_poles(plant, mu, speed, smc)
-    print(f"  {'smc':<7} {'sliding':<9} surface {sliding.surface:g}; zero dynamics {_format_poles(sliding.zero_dynamics)}"
-          "   (super-twisting is not linear: the dynamics on s = 0)")
-    return 0
+    k, pr = result["h0"], result["positive_real"]
+    where = "w -> inf" if pr["h0_min_re_omega"] is None else f"w = {pr['h0_min_re_omega']:.4g} rad/s"
+    print(f"at Vx = {speed:g} m/s, mu = {mu:g}:")
+    print(f"  H0 = (a s^2 + b s + c)/(s^2 + d s + f), (37): a = {k['a']:.6g}, b = {k['b']:.6g}, c = {k['c']:.6g},"
+          f" d = {k['d']:.6g}, f = {k['f']:.6g}")
+    print(f"  min Re H0(jw) = {pr['h0_min_re']:.6g} m/s^2/rad at {where}; Re H0(j inf) = a = {pr['h0_re_at_infinity']:.6g};"
+          f" H0 Hurwitz: {'yes' if pr['h0_hurwitz'] else 'no'}; strongly SPR: {'yes' if pr['h0_strongly_spr'] else 'no'};"
+          f" Hz positive real: {'yes' if pr['hz_positive_real'] else 'no (double pole at s = 0)'}")
+
+    ii, pbc = result["gains"]["ii"], result["gains"]["pbc_pi"]
+    routh = result["ii_routh"]
+    verdict = ("Hurwitz" if routh["hurwitz"] else f"not Hurwitz ({routh['rhp_roots']} right half-plane roots)" if routh["complete"]
+               else "not Hurwitz (a zero in the first column)")
+    print(f"  I&I error polynomial (29), lam = {ii['lam']:g}, K1 = {ii['K1']:g}, K2 = {ii['K2']:g}:"
+          f" {_format_polynomial(tuple(routh['polynomial']))}")
+    print(f"  Routh first column: {', '.join(f'{x:.6g}' for x in routh['first_column'])} -> {verdict}")
+    print()
+
+    model = result["controller_model"]
+    print(f"closed-loop poles [1/s] on the design model (plant {result['vehicle']}, mu = {mu:g};"
+          f" controller model {', '.join(f'{f} x{v:g}' for f, v in model['model_errors'].items()) or 'exact'},"
+          f" mu = {model['mu']:g}), default gains:")
+    poles = result["poles"]
+    rows = [("ii", poles["ii"], "linear, states (beta, r, e_dot, e, int e)"),
+            ("pbc_pi", poles["pbc_pi"], "linearised at e = 0, ke = 1"),
+            ("pbc_pi", poles["pbc_pi_ke_max"], f"ke frozen at its maximum {pbc['ke_max']:.4g}")]
+    for label, pairs, note in rows:
+        values = _complex(pairs)
+        print(f"  {label:<7} {_stability_verdict(values):<9} {_format_poles(values)}   ({note})")
+    smc = poles["smc"]
+    print(f"  {'smc':<7} {'sliding':<9} surface {smc['surface'][0][0]:g}; zero dynamics"
+          f" {_format_poles(_complex(smc['zero_dynamics']))}   (super-twisting is not linear: the dynamics on s = 0)")

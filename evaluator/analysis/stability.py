@@ -22,9 +22,14 @@ from controllers.pbc_pi import PBCGains
 from controllers.smc import SMCGains
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model
 from evaluator.errors import ConfigError
+from evaluator.validation import require_non_negative
 from evaluator.vehicle.params import VehicleParams
 
 
+PADE_ORDER = 3
+"""Order of the Pade approximation of a loop delay; at 20 ms its phase is within 0.1 degree of
+the delay's up to 100 rad/s (``tests/test_analysis.py`` checks the boundary gain against the
+exact delay)."""
 ROUTH_ZERO = 1e-12
 """Relative size below which a Routh first-column entry is taken as zero."""
 
@@ -118,27 +123,61 @@ def ii_loop_poles(plant: VehicleParams, plant_mu: float, vx: float, model: Contr
     return _sorted_poles(control.feedback(_plant(plant, plant_mu, vx), law, sign=1))
 
 
-def pbc_pi_loop_poles(plant: VehicleParams, plant_mu: float, vx: float, gains: PBCGains,
-                      ke: float = 1.0) -> np.ndarray:
-    """The five poles [1/s] of the PBC-PI law (55)-(58) with the gain schedule frozen at ``ke``.
+def steer_path(plant: VehicleParams, plant_mu: float, vx: float, actuator_lag: float = 0.0,
+               delay: float = 0.0) -> control.StateSpace:
+    """The design model behind an optional first-order steering lag ``1/(actuator_lag s + 1)``
+    [s] and a loop delay ``delay`` [s] (a Pade approximation of order :data:`PADE_ORDER`),
+    input the steer command [rad], output the whole state ``(beta, r, e_dot, e)`` and the
+    lag and delay states after it. In a single-input loop a sensing delay and an actuation
+    delay give the same poles, so the delay sits at the input."""
+    require_non_negative("PBC-PI loop", actuator_lag=actuator_lag, delay=delay)
+    path = _plant(plant, plant_mu, vx)
+    if actuator_lag > 0.0:
+        path = control.series(control.ss(control.tf([1.0], [actuator_lag, 1.0])), path)
+    if delay > 0.0:
+        path = control.series(control.ss(control.tf(*control.pade(delay, PADE_ORDER))), path)
+    return path
+
+
+def pbc_pi_loop_matrix(plant: VehicleParams, plant_mu: float, vx: float, gains: PBCGains, ke: float = 1.0,
+                       actuator_lag: float = 0.0, delay: float = 0.0) -> np.ndarray:
+    """The closed-loop matrix of the PBC-PI law (55)-(58) with the gain schedule frozen at ``ke``.
+
+    States: those of :func:`steer_path` and the controller's ``integral(z)``, last. With the
+    path ``x_dot = A x + B u``, ``z = Cz x`` (``Cz`` picks ``e_dot + lam e``) and the PI
+    ``u = -ke (kP z + kI integral(z))`` (55):
+
+        [x; int z]_dot = [[A - ke kP B Cz, -ke kI B], [Cz, 0]] [x; int z]
 
     ``ke(e) = cosh(k0 e)`` has ``ke(0) = 1`` and ``ke'(0) = 0``, so ``ke = 1`` is the
-    linearisation at ``e = 0``: the PI ``delta~ = -(kP z + kI integral(z))``, ``z = e_dot + lam e``.
-    Other values give the frozen-gain loop (for instance ``gains.ke_max`` in a large error),
-    not a linearisation. The controller's model of the car enters only the feed-forward
-    ``delta*`` (7), which does not move the poles.
+    linearisation at ``e = 0``; other values give the frozen-gain loop (for instance
+    ``gains.ke_max`` in a large error), not a linearisation. The controller's model of the car
+    enters only the feed-forward ``delta*`` (7), which does not move the poles.
+    """
+    if not (isinstance(ke, (int, float)) and 1.0 <= ke <= gains.ke_max):
+        raise ConfigError(f"PBC-PI poles: ke must be in [1, {gains.ke_max:.6g}], got {ke!r}")
+    path = steer_path(plant, plant_mu, vx, actuator_lag, delay)
+    A, B = np.asarray(path.A), np.asarray(path.B)
+    z_of_state = np.asarray(path.C)[E_DOT] + gains.lam * np.asarray(path.C)[E]
+    n = A.shape[0]
+    loop = np.zeros((n + 1, n + 1))
+    loop[:n, :n] = A - ke * gains.kP * B @ z_of_state[None, :]
+    loop[:n, n] = -ke * gains.kI * B[:, 0]
+    loop[n, :n] = z_of_state
+    return loop
+
+
+def pbc_pi_loop_poles(plant: VehicleParams, plant_mu: float, vx: float, gains: PBCGains,
+                      ke: float = 1.0, actuator_lag: float = 0.0, delay: float = 0.0) -> np.ndarray:
+    """The poles [1/s] of :func:`pbc_pi_loop_matrix`: five on the design model (no lag, no delay).
 
     ``Hz = H0 (s + lam)/s^2`` has a double pole at ``s = 0`` (``Re Hz(jw) -> -inf`` as
     ``w -> 0``), so it is not positive real and the passivity argument of Tagne Prop. 7 does
     not cover this loop: with the paper's gains it is unstable at ``ke = 1`` for both presets
     from 5 to 40 m/s and mu from 0.3 to 1.
     """
-    if not (isinstance(ke, (int, float)) and 1.0 <= ke <= gains.ke_max):
-        raise ConfigError(f"PBC-PI poles: ke must be in [1, {gains.ke_max:.6g}], got {ke!r}")
-    z_of_state = np.zeros((1, 4))
-    z_of_state[0, E_DOT], z_of_state[0, E] = 1.0, gains.lam
-    law = control.ss([[0.0]], z_of_state, [[-ke * gains.kI]], -ke * gains.kP * z_of_state)
-    return _sorted_poles(control.feedback(_plant(plant, plant_mu, vx), law, sign=1))
+    poles = np.linalg.eigvals(pbc_pi_loop_matrix(plant, plant_mu, vx, gains, ke, actuator_lag, delay))
+    return poles[np.lexsort((poles.imag, poles.real))]
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--controller", required=True, help="registered controller name")
     run.add_argument("--plugin", action="append", default=[], metavar="MODULE",
                      help="import a module that registers controllers (repeatable)")
+    run.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                     help="override a gain of the controller, e.g. kP=0.34 (repeatable; `evaluate controllers` lists them)")
     run.add_argument("--speed", help="speed profile: a number [m/s] or a YAML mapping, e.g. '{type: constant, speed: 20}'")
     run.add_argument("--mu", type=float, help="uniform road friction, overriding the scenario's")
     run.add_argument("--seed", type=int, default=defaults.SEED)
@@ -61,7 +63,10 @@ def run_command(args: argparse.Namespace) -> int:
     from evaluator.kpi import compute_kpis, run_kpis
     from evaluator.trajectory import TIMESERIES_SUFFIX, write_timeseries
 
-    config = run_config(args.scenario, args.controller, speed=args.speed, mu=args.mu, seed=args.seed,
+    gains = parse_gains(args.gain)
+    if gains:
+        _check_gains(args.controller, gains, args.plugin)
+    config = run_config(args.scenario, args.controller, gains=gains, speed=args.speed, mu=args.mu, seed=args.seed,
                         vehicle=args.vehicle, plant=args.plant, sensing=args.sensing, duration=args.duration,
                         offset=args.offset, heading=args.heading, sumo_dt=args.sumo_dt, control_dt=args.control_dt,
                         plant_dt=args.plant_dt, traffic_aware=args.traffic_aware, plugins=args.plugin)
@@ -81,7 +86,7 @@ def run_command(args: argparse.Namespace) -> int:
     kpis = {**compute_kpis(result.timeseries), **run_kpis(result.wall_time, result.sim_time)}
     record = {"scenario": scenario.name, "net_file": str(Path(scenario.net_file).resolve()),
               "route_files": [str(Path(f).resolve()) for f in scenario.route_files],
-              "controller": args.controller, "seed": args.seed, "status": result.status,
+              "controller": args.controller, "gains": gains, "seed": args.seed, "status": result.status,
               "message": result.message, "sim_time": result.sim_time, "kpis": kpis}
     write_atomic(out / RUN_RECORD, strict_json(record))
     if args.fcd:
@@ -93,6 +98,38 @@ def run_command(args: argparse.Namespace) -> int:
     if args.debug and result.traceback:
         print(result.traceback, file=sys.stderr, end="")
     return 1 if result.status == Status.ERROR else 0
+
+
+def parse_gains(items: list[str]) -> dict[str, float]:
+    """``--gain NAME=VALUE`` options to gain overrides; the names and values are checked against
+    the controller's gains class by ``run_config`` (as a campaign variant's ``gains``)."""
+    gains: dict[str, float] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ConfigError(f"--gain: {item!r} is not NAME=VALUE; allowed: a gain name and a number, e.g. kP=0.34")
+        if name in gains:
+            raise ConfigError(f"--gain {name}: given twice; allowed: each gain once")
+        try:
+            gains[name] = float(text)
+        except ValueError:
+            raise ConfigError(f"--gain {name}: {text.strip()!r} is not allowed; allowed: a number") from None
+    return gains
+
+
+def _check_gains(controller: str, gains: dict[str, float], plugins: list[str]) -> None:
+    """The gain overrides against the controller's gains class, with the message a campaign
+    variant's ``gains`` gets, after ``--gain: `` (an unknown controller is left to ``run_config``)."""
+    from controllers.registry import controller_names, load_plugins, make_gains
+
+    load_plugins(plugins)
+    if controller not in controller_names():
+        return
+    try:
+        make_gains(controller, gains)
+    except ConfigError as error:
+        raise ConfigError(f"--gain: {error}") from None
 
 
 def _write_vtypes(route_files, vehicle, path: Path) -> None:
