@@ -269,7 +269,7 @@ def test_cli_gives_the_controllers_the_wrong_model(capsys):
 
 REVIEW_MIN_GAIN = {10.0: 0.0158, 20.0: 0.0241, 30.0: 0.107, 40.0: 0.183}
 """Smallest kP = kI making the PBC-PI loop (ke = 1, lam = 8) stable on the design model, sedan,
-mu = 1, from the independent review quoted in issue 11, given to three significant figures:
+mu = 1, from an independent review of the analysis, given to three significant figures:
 ours must round to the same figures."""
 
 
