@@ -14,6 +14,8 @@ import pytest
 import yaml
 from jsonschema import Draft202012Validator
 
+from controllers.pbc_pi import MARGIN_GAINS
+
 from evaluator.campaign import execute
 from evaluator.campaign.execute import execute_run, timeseries_path
 from evaluator.campaign.expand import EXPANSION_ORDER, campaign_hash, expand
@@ -92,8 +94,8 @@ SHIPPED = {
     "quick": 2 * 3,  # scenarios x controllers
     # model-based controllers x (nominal + Cf and m at -40, -20, +20, +40 %) x seeds, plus the
     # model-free pure pursuit once per seed
-    "paper_comparison": 5 * 9 * 3 + 3,
-    "friction_speed": 2 * 3 * 4 * 3 * 3,  # scenarios x controllers x friction x speeds x seeds
+    "paper_comparison": 6 * 9 * 3 + 3,
+    "friction_speed": 2 * 4 * 4 * 3 * 3,  # scenarios x controllers x friction x speeds x seeds
 }
 
 
@@ -114,6 +116,15 @@ def test_paper_comparison_sweeps_the_papers_model_errors():
     assert levels == {0.6, 0.8, 1.0, 1.2, 1.4}
     assert [s.name for s in campaign.axes.scenario] == ["paper_circuit"]
     assert {c.controller for c in campaign.axes.controller} == {"smc", "ii", "pbc_pi", "lqr", "mpc", "pure_pursuit"}
+    assert [c.name for c in campaign.axes.controller if c.controller == "pbc_pi"] == ["pbc_pi", "pbc_pi_margin"]
+
+
+@pytest.mark.parametrize("name", ["paper_comparison", "friction_speed"])
+def test_the_pbc_pi_margin_variant_has_the_gains_of_the_analysis(name):
+    variants = {c.name: c for c in load_campaign(CAMPAIGNS / f"{name}.yaml").axes.controller}
+    assert variants["pbc_pi_margin"].controller == "pbc_pi"
+    assert dict(variants["pbc_pi_margin"].gains) == MARGIN_GAINS
+    assert dict(variants["pbc_pi"].gains) == {}
 
 
 def test_friction_speed_runs_in_traffic_on_four_road_conditions():

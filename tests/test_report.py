@@ -472,3 +472,30 @@ def test_the_representative_run_has_the_common_status_and_the_median_error():
     assert representative_run(runs((0, "ok", 0.03), (1, "ok", 0.01), (2, "ok", 0.02), (3, "left_road", 2.0)))["seed"] == 2
     assert representative_run(runs((0, "ok", 0.01), (1, "left_road", 0.9), (2, "left_road", 2.5)))["seed"] == 1
     assert representative_run(runs((0, "diverged", 3.1), (1, "ok", 0.05)))["seed"] == 1
+
+
+def test_claims_are_checked_once_per_pbc_pi_variant(tmp_path):
+    """The paper's pbc_pi leaves the road in every run, a variant of it (pbc_pi_margin, defined in
+    the manifest's axes) does not: the claims that need PBC-PI cannot be checked with the first
+    and hold with the second, whose name the findings use."""
+    out = paper_campaign(tmp_path / "out", seeds=(0,))
+    kpis = pd.read_csv(out / "kpis.csv", dtype=str, keep_default_na=False)
+    variant = kpis[kpis["controller"] == "pbc_pi"].copy()
+    variant["controller"] = "pbc_pi_margin"
+    variant["run_id"] = variant["run_id"] + "m"
+    for run_id in variant["run_id"]:
+        shutil.copy(out / "timeseries" / f"{run_id[:-1]}.parquet", out / "timeseries" / f"{run_id}.parquet")
+    kpis.loc[kpis["controller"] == "pbc_pi", "status"] = "left_road"
+    pd.concat([kpis, variant]).to_csv(out / "kpis.csv", index=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    manifest["axes"] = {"controllers": {name: {"controller": name, "gains": {}} for name in ("smc", "ii", "pbc_pi")}
+                        | {"pbc_pi_margin": {"controller": "pbc_pi", "gains": {"lam": 0.5}}}}
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    paper, margin = paper_claims(load_results(out))
+    assert (paper.pbc, margin.pbc) == ("pbc_pi", "pbc_pi_margin")
+    assert {claim.topic: claim.verdict for claim in paper.claims}["PBC-PI insensitive to the model"] == UNCHECKED
+    assert {claim.verdict for claim in margin.claims} == {HOLDS}
+    nominal = next(claim for claim in margin.claims if claim.topic == "Nominal accuracy")
+    assert "pbc_pi_margin 5.0 cm" in nominal.finding and "pbc_pi " not in nominal.finding
+    build_report(out)
+    assert "### Scenario paper_circuit, PBC-PI as pbc_pi_margin" in (out / "report.md").read_text()

@@ -8,7 +8,9 @@ criteria that turn the paper's words into numbers ("roughly doubles", "almost un
 "without chattering") are the module constants below, stated in every sentence that uses them.
 
 Per scenario, the runs are those at the reference condition for every axis but the model
-error (see :meth:`CampaignResults.at_reference`). A value is the worst over the seeds of a
+error (see :meth:`CampaignResults.at_reference`). The claims are checked once per PBC-PI
+variant of the campaign (:func:`pbc_variants`: ``pbc_pi`` with the paper's gains, and for
+instance ``pbc_pi_margin``), each in the PBC-PI column beside ``smc`` and ``ii``. A value is the worst over the seeds of a
 (controller, model error) cell; a cell with a run that did not end ok counts as failed, an
 infinite error beyond every bound.
 """
@@ -71,11 +73,22 @@ class Claim:
     verdict: str
 
 
+def pbc_variants(results: CampaignResults) -> tuple[str, ...]:
+    """The controller variants of the campaign that are ``pbc_pi`` (with any gains), in report
+    order: those the manifest's ``axes.controllers`` defines as ``pbc_pi``, and a variant named
+    ``pbc_pi`` that it does not define."""
+    axes = results.manifest["axes"] if "axes" in results.manifest else {}
+    defined = axes["controllers"] if "controllers" in axes else {}
+    return tuple(name for name in results.orders["controller"]
+                 if (defined[name]["controller"] if name in defined else name) == "pbc_pi")
+
+
 def is_paper_comparison(results: CampaignResults) -> bool:
-    """True when the campaign runs smc, ii and pbc_pi with single-parameter model errors on
-    both Cf and m."""
+    """True when the campaign runs smc, ii and a pbc_pi variant with single-parameter model
+    errors on both Cf and m."""
     fields = {error.single[0] for error in results.model_errors.values() if error.single is not None}
-    return set(PAPER_CONTROLLERS) <= set(results.orders["controller"]) and set(PAPER_FIELDS) <= fields
+    return ({"smc", "ii"} <= set(results.orders["controller"]) and bool(pbc_variants(results))
+            and set(PAPER_FIELDS) <= fields)
 
 
 def _cm(value: float) -> str:
@@ -99,8 +112,10 @@ def _large_turn_share(series: pd.DataFrame) -> np.ndarray:
 class _Scenario:
     """The cells of one scenario for the claims: worst values over seeds, texts, time series."""
 
-    def __init__(self, results: CampaignResults, scenario: str) -> None:
+    def __init__(self, results: CampaignResults, scenario: str, pbc: str = "pbc_pi") -> None:
         self.results = results
+        self.names = {"smc": "smc", "ii": "ii", "pbc_pi": pbc}
+        """The variant in each paper controller's column."""
         runs = results.runs[results.runs["scenario"] == scenario]
         self.runs = results.at_reference(runs, ("scenario", "controller", "model_error"))
         self.nominal = results.nominal_model_error
@@ -114,7 +129,7 @@ class _Scenario:
         self.cells = dict(tuple(self.runs.groupby(["controller", "model_error"], sort=False)))
 
     def _cell(self, controller: str, model_error: str | None) -> pd.DataFrame:
-        return self.cells.get((controller, model_error), self.runs.iloc[0:0])
+        return self.cells.get((self.names[controller], model_error), self.runs.iloc[0:0])
 
     def worst(self, controller: str, model_error: str | None, kpi: str) -> float:
         """Largest value over the seeds; inf when a run failed; NaN without runs or values."""
@@ -195,12 +210,12 @@ class _Finding:
 
 def _listing(data: _Scenario, model_error: str | None, kpi: str, show: Callable[[float], str] = _cm,
              controllers: tuple[str, ...] = PAPER_CONTROLLERS) -> str:
-    return ", ".join(f"{name} {data.text(name, model_error, kpi, show)}" for name in controllers)
+    return ", ".join(f"{data.names[name]} {data.text(name, model_error, kpi, show)}" for name in controllers)
 
 
 def _nominal_accuracy(data: _Scenario) -> _Finding:
     values = [data.worst(name, data.nominal, ERROR) for name in PAPER_CONTROLLERS]
-    over = [name for name, value in zip(PAPER_CONTROLLERS, values) if value >= NOMINAL_BOUND]
+    over = [data.names[name] for name, value in zip(PAPER_CONTROLLERS, values) if value >= NOMINAL_BOUND]
     return _Finding(
         f"With nominal parameters the max |lateral error| is {_listing(data, data.nominal, ERROR)}",
         f"{' and '.join(over)} not under {_cm(NOMINAL_BOUND)}" if over else f"all under {_cm(NOMINAL_BOUND)}",
@@ -212,8 +227,8 @@ def _smallest_error(data: _Scenario) -> _Finding:
     rms = {name: data.worst(name, data.nominal, "rms_lateral_error") for name in PAPER_CONTROLLERS}
     verdict = _verdict([*values.values(), *rms.values()],
                        values["ii"] <= values["smc"] and values["pbc_pi"] <= values["smc"])
-    best = min(PAPER_CONTROLLERS, key=lambda name: values[name])
-    best_rms = min(PAPER_CONTROLLERS, key=lambda name: rms[name])
+    best = data.names[min(PAPER_CONTROLLERS, key=lambda name: values[name])]
+    best_rms = data.names[min(PAPER_CONTROLLERS, key=lambda name: rms[name])]
     smallest = (f"{best} has the smallest maximum and RMS error" if best == best_rms
                 else f"{best} has the smallest maximum and {best_rms} the smallest RMS error")
     return _Finding(
@@ -226,7 +241,7 @@ def _smallest_error(data: _Scenario) -> _Finding:
 def _no_chattering(data: _Scenario) -> _Finding:
     kpi, smooth = "steer_chattering_index", ("ii", "pbc_pi")
     values = [data.worst(name, data.nominal, kpi) for name in smooth]
-    chattering = [name for name, value in zip(smooth, values) if value >= CHATTERING_FREE]
+    chattering = [data.names[name] for name, value in zip(smooth, values) if value >= CHATTERING_FREE]
     criterion = f"the {100.0 * CHATTERING_FREE:g} % taken as free of chattering"
     return _Finding(
         f"Share of the nominal steering energy above {format_number(data.results.chattering_cutoff)} Hz: "
@@ -243,7 +258,7 @@ def _smoothest(data: _Scenario) -> _Finding:
         smallest.append(min(PAPER_CONTROLLERS, key=lambda controller: by_controller[controller]))
         parts.append(f"{name} {_listing(data, data.nominal, kpi, format_number)}")
     wins = smallest.count("ii")
-    lowest = "; ".join(f"lowest {name}: {best}" for name, best in zip(SMOOTHNESS.values(), smallest))
+    lowest = "; ".join(f"lowest {name}: {data.names[best]}" for name, best in zip(SMOOTHNESS.values(), smallest))
     return _Finding(f"With nominal parameters: {'; '.join(parts)}",
                     f"{lowest}; I&I is lowest in {wins} of {len(SMOOTHNESS)} measures",
                     _verdict(values, wins == len(SMOOTHNESS)))
@@ -252,7 +267,7 @@ def _smoothest(data: _Scenario) -> _Finding:
 def _pbc_gain(data: _Scenario) -> _Finding:
     series = data.series("pbc_pi", data.nominal)
     if series is None or series.empty or "ctrl_ke" not in series.columns:
-        return _Finding("The nominal pbc_pi run", "", UNCHECKED, "no time series with ctrl_ke")
+        return _Finding(f"The nominal {data.names['pbc_pi']} run", "", UNCHECKED, "no time series with ctrl_ke")
     gain = series["ctrl_ke"].to_numpy(dtype=float)
     peak = int(np.argmax(gain))
     median = float(np.median(gain))
@@ -261,7 +276,7 @@ def _pbc_gain(data: _Scenario) -> _Finding:
     in_turn = share >= LARGE_TURN_SHARE
     low, high = ROUGHLY_DOUBLE
     return _Finding(
-        f"In the nominal pbc_pi run ke has median {format_number(median)} and maximum {format_number(gain[peak])} "
+        f"In the nominal {data.names['pbc_pi']} run ke has median {format_number(median)} and maximum {format_number(gain[peak])} "
         f"at t = {series['t'].iloc[peak]:.1f} s, where the reference lateral acceleration is "
         f"{100.0 * share:.0f} % of its maximum",
         f"max/median {format_number(ratio)} is {'within' if low <= ratio <= high else 'outside'} the "
@@ -292,7 +307,7 @@ def _degradation(data: _Scenario, controller: str) -> str:
     over = sum(data.worst(controller, name, ERROR) >= bound for name in perturbed)
     ratio = data.ratio(controller, worst)
     growth = f" (×{format_number(ratio)} nominal)" if math.isfinite(ratio) else ""
-    return (f"{controller} nominal {data.text(controller, data.nominal, ERROR)}, worst "
+    return (f"{data.names[controller]} nominal {data.text(controller, data.nominal, ERROR)}, worst "
             f"{data.text(controller, worst, ERROR)} at {data.label(worst)}{growth}, at or over {_cm(bound)} in "
             f"{over} of {len(perturbed)} Cf and m errors")
 
@@ -328,7 +343,7 @@ def _pbc_unchanged(data: _Scenario) -> _Finding:
     ratios = [data.ratio("pbc_pi", name) for name in data.perturbed()]
     verdict = _every(ratios, lambda ratio: abs(ratio - 1.0) <= ALMOST_UNCHANGED)
     return _Finding(
-        f"pbc_pi's max |lateral error| under the {len(ratios)} Cf and m errors is {_span(ratios)} times nominal",
+        f"{data.names['pbc_pi']}'s max |lateral error| under the {len(ratios)} Cf and m errors is {_span(ratios)} times nominal",
         f"{'within' if verdict == HOLDS else 'not within'} the ±{100.0 * ALMOST_UNCHANGED:.0f} % taken as "
         "almost unchanged",
         verdict, "the nominal pbc_pi run failed, or its error is missing or zero")
@@ -352,8 +367,8 @@ def _smc_grows_most(data: _Scenario) -> _Finding:
     verdict = _every([_indicator(worst["smc"][0], worst[other][0], lambda a, b: a > b) for other in ("ii", "pbc_pi")],
                      bool)
     known = [ratio for ratio, _ in worst.values() if not math.isnan(ratio)]
-    leaders = [controller for controller, (ratio, _) in worst.items() if known and ratio == max(known)]
-    listing = ", ".join(f"{controller} ×{format_number(ratio)} ({data.label(name)})"
+    leaders = [data.names[controller] for controller, (ratio, _) in worst.items() if known and ratio == max(known)]
+    listing = ", ".join(f"{data.names[controller]} ×{format_number(ratio)} ({data.label(name)})"
                         for controller, (ratio, name) in worst.items())
     return _Finding(f"Largest max |lateral error| over nominal: {listing}",
                     f"{' and '.join(leaders)} grow{'s' if len(leaders) == 1 else ''} most",
@@ -416,7 +431,7 @@ def _check(spec: _ClaimSpec, data: _Scenario) -> Claim:
 
 @dataclass(frozen=True)
 class ScenarioClaims:
-    """The claims re-measured on one scenario: the ``runs`` they use (the reference condition
+    """The claims re-measured on one scenario with one PBC-PI variant (``pbc``): the ``runs`` they use (the reference condition
     of the other axes), the measured test ``conditions``, the ``claims`` and our numbers for the
     paper's Table III (``table``)."""
 
@@ -425,17 +440,21 @@ class ScenarioClaims:
     conditions: str
     claims: tuple[Claim, ...]
     table: Table
+    pbc: str = "pbc_pi"
+    """The PBC-PI variant in the PBC-PI column."""
 
 
 def paper_claims(results: CampaignResults) -> list[ScenarioClaims]:
-    """Every claim for every scenario of a paper comparison (see :func:`is_paper_comparison`)."""
+    """Every claim for every scenario and PBC-PI variant of a paper comparison (see
+    :func:`is_paper_comparison`), the variants of a scenario in report order."""
     measured = []
     for scenario in results.orders["scenario"]:
-        data = _Scenario(results, scenario)
-        held = condition_text(results, data.runs.iloc[0], ("scenario", "controller", "model_error"))
-        runs = "; ".join(filter(None, (held, f"{data.seeds} seed(s)")))
-        measured.append(ScenarioClaims(scenario, runs, _conditions(data),
-                                       tuple(_check(spec, data) for spec in CLAIMS), table_iii(data)))
+        for pbc in pbc_variants(results):
+            data = _Scenario(results, scenario, pbc)
+            held = condition_text(results, data.runs.iloc[0], ("scenario", "controller", "model_error"))
+            runs = "; ".join(filter(None, (held, f"{data.seeds} seed(s)")))
+            measured.append(ScenarioClaims(scenario, runs, _conditions(data),
+                                           tuple(_check(spec, data) for spec in CLAIMS), table_iii(data), pbc))
     return measured
 
 
@@ -451,7 +470,7 @@ def _conditions(data: _Scenario) -> str:
     peak = ("nowhere (a straight road)" if np.all(np.isnan(share))
             else _when([float(series["t"].iloc[int(np.nanargmax(share))])]))
     curvature, speed = series["curvature_ref"], series["vx"]
-    return (f"Test conditions (the nominal {controller} run): path curvature {format_number(curvature.min())} to "
+    return (f"Test conditions (the nominal {data.names[controller]} run): path curvature {format_number(curvature.min())} to "
             f"{format_number(curvature.max())} 1/m (paper: -0.02 to 0.02), speed {format_number(speed.min())} to "
             f"{format_number(speed.max())} m/s (paper: 5 to 30), the largest reference lateral acceleration "
             f"{peak} (paper: the large turn around t = 25 s); sensing {sensing} (paper: yaw rate and lateral "
@@ -470,7 +489,7 @@ def table_iii(data: _Scenario) -> Table:
             ratio = format_number(data.ratio(controller, worst))
         else:
             worst_text = ratio = "n/a"
-        rows.append((controller, data.text(controller, data.nominal, ERROR), worst_text, ratio,
+        rows.append((data.names[controller], data.text(controller, data.nominal, ERROR), worst_text, ratio,
                      *(data.text(controller, data.nominal, kpi, format_number) for kpi in SMOOTHNESS)))
     header = ("controller", "nominal max |e|", "worst max |e| under Cf, m errors", "worst × nominal",
               *(f"{name} (nominal)" for name in SMOOTHNESS.values()))
@@ -484,7 +503,8 @@ def claims_markdown(results: CampaignResults, claims: list[ScenarioClaims]) -> s
              f"Lateral-error bound {_cm(results.lateral_bound)} (kpi_settings.lateral_bound). A value is the "
              "worst over the seeds of its cell; a run that did not end ok counts as failed, beyond every bound.\n"]
     for measured in claims:
-        parts += [f"### Scenario {measured.scenario}\n",
+        column = "" if measured.pbc == "pbc_pi" else f", PBC-PI as {measured.pbc}"
+        parts += [f"### Scenario {measured.scenario}{column}\n",
                   f"Runs: {measured.runs}. {measured.conditions}\n",
                   "".join(f"{number}. **{claim.topic}**: {claim.verdict}. Paper: {claim.paper} "
                           f"Ours: {claim.finding}\n" for number, claim in enumerate(measured.claims, 1)),
