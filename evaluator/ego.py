@@ -5,8 +5,9 @@ Both the SUMO-free runner (:mod:`evaluator.standalone`) and the co-simulation
 up to the next SUMO sync (or to the end) and logs one row per control step into a
 preallocated array (:mod:`evaluator.segment`). A built-in controller on a sampled path
 (:class:`evaluator.road.reference_path.PolylinePath`) runs in one compiled call; any other
-controller (plug-ins, controllers with preview) or path runs the same compiled functions
-from Python, with one call of the controller's ``step`` per control step.
+controller (plug-ins, controllers with preview) runs in one compiled call per control step,
+with one call of the controller's ``step`` from Python in between; on a path that is not
+sampled the same compiled functions are called one by one from Python.
 """
 
 from __future__ import annotations
@@ -127,6 +128,7 @@ class EgoVehicle:
         self.columns = BASE_COLUMNS + tuple(f"ctrl_{name}" for name in self._diagnostic_names)
         law = compiled_law(controller) if compiled else None
         self._law = law if isinstance(path, PolylinePath) else None
+        self._no_law = np.zeros(0)
         self._steps: dict[float, tuple[int, int]] = {}
         self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._path = np.array(path.samples) if isinstance(path, PolylinePath) else None
@@ -213,9 +215,8 @@ class EgoVehicle:
         ``control_dt``); ``last_tick`` is the tick at which the duration is reached."""
         control_every, substeps = self._steps_of(tick)
         while True:
-            if self._law is not None:
-                code, k = self._run_compiled(k0, n, -1 if last_tick is None else last_tick, tick, limits, sync)
-                result = TickResult(code, k)
+            if self._path is not None:
+                result = self._run_sampled(k0, n, -1 if last_tick is None else last_tick, tick, limits, sync)
             else:
                 result = self._run_python(k0, n, control_every, last_tick, tick, substeps, limits, sync)
             if result.code != seg.LOG_FULL:
@@ -229,58 +230,72 @@ class EgoVehicle:
         self.rows = max(self.rows, last_control + 1)
         return result
 
-    def _run_compiled(self, k0: int, n: int, last_tick: int, tick: float, limits: Limits, sync: SyncState):
+    def _run_sampled(self, k0: int, n: int, last_tick: int, tick: float, limits: Limits,
+                     sync: SyncState) -> TickResult:
+        """The ticks in :func:`evaluator.segment.run_ticks`: in one call for a built-in law,
+        else one call per control step with the controller called from Python in between."""
         ints, floats = self._settings(tick)
         controller = self.controller
         values = np.array([sync.gap_leader, sync.leader_speed, sync.collision, sync.on_lane, sync.sumo_residual,
                            limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s])
-        return seg.run_ticks(k0, n, last_tick, ints, floats, values, self.x, self.state, self._p, self._path,
-                             self._friction_zones, self._speed_table, self.sensors.noise_vector, self._draws,
-                             *self._kalman, controller.law_gains, controller.law_model, controller.law_state,
-                             self._diag, self.log)
+        law = (controller.law_gains, controller.law_model, controller.law_state) if self._law is not None else \
+            (self._no_law, self._no_law, self._no_law)
+        end, given, steer = k0 + n, False, math.nan
+        control_every = ints[seg.I_CONTROL_EVERY]
+        while True:
+            code, k = seg.run_ticks(k0, end - k0, last_tick, ints, floats, values, self.x, self.state, self._p,
+                                    self._path, self._friction_zones, self._speed_table, self.sensors.noise_vector,
+                                    self._draws, *self._kalman, *law, self._diag, self.log, given, steer)
+            if code != seg.NEED_COMMAND:
+                return TickResult(code, k)
+            j = k // control_every
+            row = self.log[j]
+            steer = self._control(j, k * tick, row, float(row[seg.C_RHO]))
+            k0, given = k, True
+
+    def _control(self, j: int, t: float, row: np.ndarray, rho: float) -> float:
+        """Call the controller from Python at control step ``j`` (time ``t`` [s]) on what the
+        log ``row`` holds, with the curvature ``rho`` [1/m] at the foot point; log its call
+        time and diagnostics and return its steer [rad]. Raises BadCommand."""
+        yaw_rate, beta, lateral_error, rate, heading_error = row[seg.C_MEAS_YAW_RATE:seg.C_MEAS_PSI_E + 1].tolist()
+        measurement = Measurement(t, float(self.state[seg.E_MEAS_VX]), yaw_rate, beta, lateral_error, rate,
+                                  heading_error)
+        s = float(row[seg.C_S])
+        if self._preview_distances is not None:
+            reference = PathReference(s, rho, self._preview(t, s, measurement))
+        else:
+            reference = PathReference(s, rho)
+        started = time.perf_counter()
+        result = self.controller.step(measurement, reference, self.control_dt)
+        row[seg.C_CONTROLLER_TIME] = time.perf_counter() - started
+        steer = getattr(result, "steer", None)
+        if not (isinstance(steer, float) and math.isfinite(steer)):
+            problem = command_problem(self.controller_name, result, t)
+            if problem is not None:
+                self.rows = max(self.rows, j)  # the steps before this one are complete
+                raise BadCommand(*problem)
+        diagnostics = result.diagnostics
+        for i, name in enumerate(self._diagnostic_names):
+            row[seg.C_DIAGNOSTICS + i] = diagnostics[name]
+        return float(steer)
 
     def _run_python(self, k0, n, control_every, last_tick, tick, substeps, limits, sync) -> TickResult:
-        """The loop of :func:`evaluator.segment.run_ticks` with the controller called from Python."""
+        """The loop of :func:`evaluator.segment.run_ticks` from Python, for a path that is not
+        sampled (:meth:`evaluator.road.path.ReferencePath.project`)."""
         speed, profile, log, state = self.speed, self.speed.profile, self.log, self.state
         sensors, kalman = self.sensors, self._kalman
-        controller, names = self.controller, self._diagnostic_names
         limit_values = (limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s)
-        sampled = self._path is not None
-        if sampled:
-            ints, floats = self._settings(tick)
         for k in range(k0, k0 + n):
             t = k * tick
             if k % control_every == 0:
                 j = k // control_every
                 if j >= len(log):
                     return TickResult(seg.LOG_FULL, k)
-                if sampled:
-                    rho = seg.sense(j, t, ints, floats, self.x, state, self._path, self._friction_zones,
-                                    sensors.noise_vector, self._draws, *kalman, log)
-                else:
-                    point = self.path.project(self.x[X], self.x[Y], self.x[PSI], state[seg.E_S])
-                    rho = point.curvature
-                    seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, rho,
-                                self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
-                                sensors.noise_vector, self._draws, *kalman, log)
-                row = log[j]
-                measurement = Measurement(t, float(state[seg.E_MEAS_VX]), float(row[seg.C_MEAS_YAW_RATE]),
-                                          float(row[seg.C_MEAS_BETA]), float(row[seg.C_MEAS_E]),
-                                          float(row[seg.C_MEAS_E_DOT]), float(row[seg.C_MEAS_PSI_E]))
-                s = float(row[seg.C_S])
-                reference = PathReference(s, rho)
-                if self._preview_distances is not None:
-                    reference = PathReference(s, rho, self._preview(t, s, measurement))
-                started = time.perf_counter()
-                result = controller.step(measurement, reference, self.control_dt)
-                row[seg.C_CONTROLLER_TIME] = time.perf_counter() - started
-                problem = command_problem(self.controller_name, result, t)
-                if problem is not None:
-                    self.rows = max(self.rows, j)  # the steps before this one are complete
-                    raise BadCommand(*problem)
-                for i, name in enumerate(names):
-                    row[seg.C_DIAGNOSTICS + i] = result.diagnostics[name]
-                steer = float(result.steer)
+                point = self.path.project(self.x[X], self.x[Y], self.x[PSI], state[seg.E_S])
+                seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, point.curvature,
+                            self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
+                            sensors.noise_vector, self._draws, *kalman, log)
+                steer = self._control(j, t, log[j], point.curvature)
                 seg.command(j, steer, state, log)
                 if not math.isfinite(steer):
                     return TickResult(seg.BAD_STEER, k)

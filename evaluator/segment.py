@@ -10,9 +10,11 @@ each law inside them (projection, friction, Kalman step, controller, actuator, p
 right-hand side, speed follower) is written once, in its own module.
 
 :func:`run_ticks` runs the ticks up to the next SUMO sync in one compiled call for the
-built-in controllers (:mod:`controllers.compiled`); :class:`evaluator.ego.EgoVehicle` runs the
-same functions from Python, with one Python call of the controller per control step, for
-plug-ins and preview controllers. The log is a preallocated float array with the columns of
+built-in controllers (:mod:`controllers.compiled`); for plug-ins and preview controllers
+(the law EXTERNAL) it stops at every control step after sensing, and
+:class:`evaluator.ego.EgoVehicle` calls the controller from Python and hands the command back
+to the next call. On a path that is not sampled the ego runs the same functions one by one
+from Python. The log is a preallocated float array with the columns of
 :data:`evaluator.trajectory.BASE_COLUMNS` then the controller's diagnostics; row ``j`` is
 control step ``j``.
 
@@ -60,7 +62,10 @@ N_STD, N_BIAS = 0, 4
 
 # What ends a run of ticks.
 (CONTINUE, COLLISION, LEFT_ROAD, LATERAL_LIMIT, HEADING_LIMIT, DESYNC, END_OF_ROUTE, DURATION,
- DIVERGED, BAD_STEER, LOG_FULL) = range(11)
+ DIVERGED, BAD_STEER, LOG_FULL, NEED_COMMAND) = range(12)
+
+EXTERNAL = -1
+"""Law code of a controller called by the caller (:func:`run_ticks` returns NEED_COMMAND)."""
 
 
 @njit(cache=True)
@@ -199,10 +204,16 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
               plant: np.ndarray, ego: np.ndarray, p: np.ndarray, path: np.ndarray, friction: np.ndarray,
               speed: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray, kalman_x: np.ndarray,
               kalman_p: np.ndarray, kalman_started: np.ndarray, gains: np.ndarray, law_model: np.ndarray,
-              law_state: np.ndarray, diag: np.ndarray, log: np.ndarray) -> tuple[int, int]:
+              law_state: np.ndarray, diag: np.ndarray, log: np.ndarray, given: bool,
+              steer_in: float) -> tuple[int, int]:
     """Ticks ``k0 .. k0 + n - 1`` with the built-in law ``ints[I_LAW]``
     (:func:`controllers.compiled.control_law`); returns (what ended them, the tick it happened
-    at or ``k0 + n``). ``last_tick`` is the tick of the duration (-1: none). ``ints`` and
+    at or ``k0 + n``). ``last_tick`` is the tick of the duration (-1: none).
+
+    With the law EXTERNAL the caller runs the controller: at a control step the ticks stop
+    after sensing with NEED_COMMAND; the caller logs the diagnostics and calls again from that
+    tick with ``given`` and the command ``steer_in`` [rad], which then holds like a built-in
+    law's. ``ints`` and
     ``floats`` are the run's settings (indices I_* and F_*), ``sync`` what the last SUMO sync
     said and the limits (S_*); ``path`` holds the samples ``(x, y, cos, sin, curvature)`` by
     row, ``friction`` the zones ``(starts, ends, mu)``, ``speed`` the follower's breakpoints
@@ -216,17 +227,22 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
         t = k * tick
         if k % control_every == 0:
             j = k // control_every
-            if j >= len(log):
-                return LOG_FULL, k
-            rho = sense(j, t, ints, floats, plant, ego, path, friction, noise, draws, kalman, kalman_x, kalman_p,
-                        kalman_started, log)
-            row = log[j]
-            steer = control_law(law, gains, law_model, law_state, ego[E_MEAS_VX], row[C_MEAS_YAW_RATE],
-                                row[C_MEAS_BETA], row[C_MEAS_E], row[C_MEAS_E_DOT], row[C_MEAS_PSI_E], rho,
-                                control_dt, diag)
-            row[C_CONTROLLER_TIME] = np.nan
-            for i in range(len(diag)):
-                row[C_DIAGNOSTICS + i] = diag[i]
+            if given and k == k0:
+                steer = steer_in
+            else:
+                if j >= len(log):
+                    return LOG_FULL, k
+                rho = sense(j, t, ints, floats, plant, ego, path, friction, noise, draws, kalman, kalman_x, kalman_p,
+                            kalman_started, log)
+                if law == EXTERNAL:
+                    return NEED_COMMAND, k
+                row = log[j]
+                steer = control_law(law, gains, law_model, law_state, ego[E_MEAS_VX], row[C_MEAS_YAW_RATE],
+                                    row[C_MEAS_BETA], row[C_MEAS_E], row[C_MEAS_E_DOT], row[C_MEAS_PSI_E], rho,
+                                    control_dt, diag)
+                row[C_CONTROLLER_TIME] = np.nan
+                for i in range(len(diag)):
+                    row[C_DIAGNOSTICS + i] = diag[i]
             command(j, steer, ego, log)
             if not math.isfinite(steer):
                 return BAD_STEER, k
