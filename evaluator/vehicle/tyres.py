@@ -19,6 +19,25 @@ def linear_axle_force(alpha: float, mu: float, C_axle: float) -> float:
 
 
 @njit(cache=True)
+def magic_formula_factor(C_axle: float, Fz0: float, C: float) -> float:
+    """The Magic Formula's stiffness factor ``B = C_axle / (C Fz0)`` [1/rad] of an axle with
+    the cornering stiffness ``C_axle`` [N/rad] at the static load ``Fz0`` [N] and the shape
+    factor ``C`` [-] (see :func:`magic_formula_axle_force`)."""
+    return C_axle / (C * Fz0)
+
+
+@njit(cache=True)
+def magic_formula_force(alpha: float, mu: float, Fz: float, B: float, C: float, E: float) -> float:
+    """``mu Fz sin(C atan(B a - E (B a - atan(B a))))`` [N] with the stiffness factor ``B``
+    [1/rad] (:func:`magic_formula_factor`, constant for a vehicle: the plant packs it); 0 for
+    ``Fz <= 0``."""
+    if Fz <= 0.0:
+        return 0.0
+    Ba = B * alpha
+    return mu * Fz * math.sin(C * math.atan(Ba - E * (Ba - math.atan(Ba))))
+
+
+@njit(cache=True)
 def magic_formula_axle_force(alpha: float, mu: float, Fz: float, C_axle: float, Fz0: float,
                              C: float, E: float) -> float:
     """Pacejka's Magic Formula (Pacejka 2012, eq. 4.49) scaled by friction.
@@ -29,8 +48,4 @@ def magic_formula_axle_force(alpha: float, mu: float, Fz: float, C_axle: float, 
     load, the simplest load dependence that keeps the peak at ``mu Fz``. ``Fz <= 0`` (a wheel
     off the ground) gives no force.
     """
-    if Fz <= 0.0:
-        return 0.0
-    B = C_axle / (C * Fz0)
-    Ba = B * alpha
-    return mu * Fz * math.sin(C * math.atan(Ba - E * (Ba - math.atan(Ba))))
+    return magic_formula_force(alpha, mu, Fz, magic_formula_factor(C_axle, Fz0, C), C, E)
