@@ -5,7 +5,7 @@ its own processes (two versions of the package cannot share one), so both see th
 machine load; the load average is printed with the figures. Figures:
 
 - ``ego``: paper_circuit without traffic, the paper's estimated sensing, nonlinear plant at
-  1 kHz, controller at 100 Hz, per built-in controller and for a plain-Python plug-in
+  1 kHz, controller at 100 Hz, per built-in controller (``pbc_pi`` also with the shipped stable gains, ``pbc_pi_margin``) and for a plain-Python plug-in
   (``tests/plugins/proportional_plugin.py``): the real-time factor of the simulated seconds,
   ``(sim(90 s run) - sim(10 s run)) / (T(90 s) - T(10 s))``, measured three ways:
 
@@ -52,9 +52,13 @@ import time
 from pathlib import Path
 
 TREE = Path(__file__).resolve().parents[1]
-EGO_CASES = (("smc", ()), ("ii", ()), ("pbc_pi", ()), ("stanley", ()), ("pure_pursuit", ()), ("lqr", ()),
-             ("test_proportional", ("--plugin", "proportional_plugin")))
-"""(controller, extra `evaluate run` options); a controller the tree does not register is skipped."""
+EGO_CASES = (("smc", "smc", ()), ("ii", "ii", ()), ("pbc_pi", "pbc_pi", ()),
+             ("pbc_pi_margin", "pbc_pi", ("--gain", "lam=0.5", "--gain", "kP=0.34", "--gain", "kI=0.34")),
+             ("stanley", "stanley", ()), ("pure_pursuit", "pure_pursuit", ()), ("lqr", "lqr", ()),
+             ("plug-in", "test_proportional", ("--plugin", "proportional_plugin")))
+"""(label, controller, extra `evaluate run` options): pbc_pi_margin is the shipped stable variant
+(controllers/pbc_pi.py MARGIN_GAINS), the plug-in tests/plugins/proportional_plugin.py. A case
+whose controller or options the tree does not know is skipped."""
 SIMULATED = re.compile(r"([0-9.]+) s simulated")
 FIGURES = ("ego", "traffic", "fixed", "help", "jobs")
 
@@ -132,18 +136,21 @@ def _failed(line: str) -> str:
 def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pairs: int,
                 repeats: int) -> dict[str, dict[str, str]]:
     names = {label: registered(tree, work) for label, tree in trees.items()}
+    options = {label: timed([sys.executable, "-m", "evaluator.cli", "run", "--help"], tree, work)[2]
+               for label, tree in trees.items()}
     for tree in trees.values():
         evaluate_run(tree, work, "smc", (), 1.0)  # fill the numba cache
     rows: dict[str, dict[str, str]] = {}
-    for controller, extra in EGO_CASES:
-        if controller not in controllers:
+    for case, controller, extra in EGO_CASES:
+        if case not in controllers:
             continue
-        label_of = f"{controller} ({' '.join(extra)})" if extra else controller
-        present = [label for label in trees if controller in names[label]]
+        label_of = case
+        present = [label for label in trees if controller in names[label] and all(
+            option in options[label] for option in extra if option.startswith("--"))]
         for label in trees:
             if label not in present:
                 for kind in ("process", "in-process", "run only"):
-                    rows.setdefault(f"ego {kind}: {label_of}", {})[label] = "not registered"
+                    rows.setdefault(f"ego {kind}: {label_of}", {})[label] = "not in this tree"
         samples: dict[str, list] = {label: [] for label in present}
         for _ in range(pairs):
             for label in present:
