@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "evaluator.analysis.cli",
     "evaluator.scenario.cli",
     "evaluator.campaign.cli",
+    "evaluator.envelope.cli",
     "evaluator.plot_cli",
 )
 

@@ -6,7 +6,9 @@ import re
 from pathlib import Path
 
 from controllers.registry import controller_names, gains_class
+from evaluator.campaign.envelope_search import SEARCH_AXES
 from evaluator.campaign.store import KPIS_CSV_COLUMNS
+from evaluator.envelope.envelope import RESULT_COLUMNS
 from evaluator.cosim.loop import COSIM_COLUMNS
 from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS
 from evaluator.trajectory import BASE_COLUMNS
@@ -31,6 +33,16 @@ def test_the_kpis_csv_table_lists_the_columns_and_units_of_the_code():
     units = {names[0]: unit.replace("²", "^2").replace("³", "^3") for names, unit in rows}
     assert {name: units[name] for name in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}} == {
         name: kpi.unit for name, kpi in {**KPIS, **FAILURE_KPIS, **RUN_KPIS}.items()}
+
+
+def test_the_envelope_tables_list_the_search_axes_and_the_envelope_csv_columns():
+    axes = table_after(ROOT / "docs" / "CAMPAIGN.md", "## Operating envelopes")
+    assert [names[0] for names, _ in axes] == ["mu", "speed", "offset", "model_error.Cf"]
+    assert [name for name in SEARCH_AXES if not name.startswith("model_error.")] == ["mu", "speed", "offset"]
+    assert {name for name in SEARCH_AXES if name.startswith("model_error.")} == {
+        f"model_error.{field}" for field in ("Cf", "Cr", "m", "Iz")}
+    columns = table_after(ROOT / "docs" / "CAMPAIGN.md", "`envelope.csv`, one row per cell")
+    assert [name for names, _ in columns[1:] for name in names] == list(RESULT_COLUMNS)
 
 
 def test_the_readme_time_series_tables_list_the_codes_columns():

@@ -58,7 +58,7 @@ def test_a_missing_extra_is_one_line_naming_it():
 
 
 def test_shipped_campaigns_by_name_from_any_folder(tmp_path, monkeypatch, capsys):
-    assert shipped_campaigns() == ["friction_speed", "paper_comparison", "quick"]
+    assert shipped_campaigns() == ["envelopes", "friction_speed", "paper_comparison", "quick"]
     assert campaign_file("quick") == ROOT / "campaigns" / "quick.yaml"
     assert campaign_file("campaigns/quick.yaml") == Path("campaigns/quick.yaml")
     monkeypatch.chdir(tmp_path)
@@ -67,7 +67,7 @@ def test_shipped_campaigns_by_name_from_any_folder(tmp_path, monkeypatch, capsys
     assert main(["validate", "no_such_campaign"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == ("error: campaign 'no_such_campaign': no such file and no shipped campaign of that name; "
-                   "shipped: friction_speed, paper_comparison, quick")
+                   "shipped: envelopes, friction_speed, paper_comparison, quick")
 
 
 @pytest.fixture

@@ -12,7 +12,7 @@ from typing import Any
 from evaluator import defaults
 from evaluator.campaign.axes import Axes, Case
 from evaluator.campaign.criteria import Criterion
-from evaluator.campaign.values import Execution, RunSettings, axis_label
+from evaluator.campaign.values import Execution, RunSettings, Search, axis_label
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,9 @@ class Campaign:
         any run's identity).
     scenario_paths : folders searched for scenario names before ``LATEVAL_SCENARIOS`` and the
         catalogue (absolute).
+    search : the value ``evaluate envelope`` searches (``search:``), or None for a plain campaign.
+    passing : the KPI bounds of a passing run in the envelope (``pass:``; status ``ok`` always).
+        Neither is part of any run's identity.
     """
 
     name: str
@@ -61,3 +64,5 @@ class Campaign:
     max_runs: int = defaults.MAX_RUNS
     criteria: tuple[Criterion, ...] = ()
     scenario_paths: tuple[Path, ...] = ()
+    search: Search | None = None
+    passing: tuple[Criterion, ...] = ()

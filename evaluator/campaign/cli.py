@@ -22,7 +22,7 @@ ERRORS_LISTED = 5
 """How many failed runs the end-of-campaign summary names."""
 
 
-def _jobs(text: str) -> int:
+def jobs_option(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -39,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("campaign", type=Path, help="campaign file (YAML), or the name of a shipped campaign (quick, "
                                                  "paper_comparison, friction_speed)")
     run.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default {RESULTS_ROOT}/<campaign name>)")
-    run.add_argument("--jobs", type=_jobs, metavar="N", help="worker processes (default: the campaign's, else all cores)")
+    run.add_argument("--jobs", type=jobs_option, metavar="N", help="worker processes (default: the campaign's, else all cores)")
     run.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler")
     run.add_argument("--retry-errors", action="store_true", help="run again the recorded runs with status error")
     run.add_argument("--no-report", action="store_true", help="skip the report (tables, figures, report.md)")
@@ -78,8 +78,12 @@ def campaign_command(args: argparse.Namespace) -> int:
     from evaluator.campaign.expand import expand
     from evaluator.campaign.runner import run_campaign
     from evaluator.campaign.schema import load_campaign
+    from evaluator.errors import ConfigError
 
     campaign = load_campaign(campaign_file(args.campaign))
+    if campaign.search is not None:
+        raise ConfigError(f"{campaign.file}: search: only evaluate envelope searches a value; allowed: evaluate "
+                          f"envelope {args.campaign}, or a campaign without search: and pass:")
     specs = expand(campaign)
     out_dir = args.out or default_out_dir(campaign)
     outcome = run_campaign(campaign, specs, out_dir, jobs=args.jobs, scheduler=args.scheduler,
@@ -88,7 +92,7 @@ def campaign_command(args: argparse.Namespace) -> int:
         print(f"interrupted: {outcome.recorded} of {outcome.total} runs recorded; run the same command again "
               f"to resume", file=sys.stderr)
         return interrupted(outcome.interrupted)
-    _summarise(campaign, outcome, out_dir, args.debug)
+    summarise(campaign, outcome, out_dir, args.debug)
     if outcome.stopped:
         print(f"stopped at the first error (--fail-fast): {outcome.recorded} of {outcome.total} runs recorded",
               file=sys.stderr)
@@ -103,7 +107,7 @@ def campaign_command(args: argparse.Namespace) -> int:
     return ExitCode.RUN_ERRORS if outcome.failed else ExitCode.OK
 
 
-def _summarise(campaign: Campaign, outcome: Outcome, out_dir: Path, debug: bool) -> None:
+def summarise(campaign: Campaign, outcome: Outcome, out_dir: Path, debug: bool) -> None:
     """The end-of-campaign lines on stderr: counts, then the failed runs (with ``debug``
     every one with its traceback, else the first few)."""
     counts = ", ".join(f"{status} {count}" for status, count in outcome.status_counts.items())
@@ -150,6 +154,14 @@ def validate_command(args: argparse.Namespace) -> int:
     sizes = " x ".join(f"{len(getattr(campaign.axes, axis))} {axis}" for axis in CASE_KEYS
                        if len(getattr(campaign.axes, axis)) > 1)
     origin = "explicit cases" if campaign.cases is not None else (sizes or "a single case")
+    if campaign.search is not None:
+        from evaluator.envelope.bisection import runs_needed
+
+        search = campaign.search
+        print(f"{args.campaign}: envelope {campaign.name!r} is valid: {len(specs)} cells ({origin}), each a scan of "
+              f"{search.points} values of {search.axis} from {search.low:g} to {search.high:g} and bisection to "
+              f"{search.tolerance:g}: about {runs_needed(search)} runs a cell (for evaluate envelope)")
+        return 0
     print(f"{args.campaign}: campaign {campaign.name!r} is valid: {len(specs)} runs ({origin}; "
           f"{len(campaign.exclude)} exclude rules, {len(campaign.include)} include cases), "
           f"hash {campaign_hash(specs)[:12]}")

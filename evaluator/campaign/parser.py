@@ -15,10 +15,11 @@ from typing import Any, Callable, Mapping
 
 from controllers.registry import load_plugins, resolve_plugin
 from evaluator.campaign.criteria import Criterion, parse_criteria
+from evaluator.campaign.envelope_search import SEARCH_AXES
 from evaluator.campaign.axes import AXES, AXIS_BY_NAME, CASE_KEYS, Axes, Case, assumed_mu, resolve_label
 from evaluator.campaign.messages import config_error
 from evaluator.campaign.campaign import Campaign, Rule
-from evaluator.campaign.values import Execution, InitialOffset, Rates, RunSettings, axis_label, typed
+from evaluator.campaign.values import DEFAULT_POINTS, Execution, InitialOffset, Rates, RunSettings, Search, axis_label, typed
 from evaluator.cosim.loop import RunLimits
 from evaluator.errors import ConfigError, EvaluatorError
 from evaluator.kpi import KpiSettings
@@ -70,7 +71,8 @@ class Parser:
             cases=tuple(self.case(case, f"cases[{i}]", axes) for i, case in enumerate(self.data["cases"]))
             if "cases" in self.data else None,
             settings=self.settings(axes, execution), execution=execution, max_runs=int(self.value("max_runs")),
-            criteria=self.criteria(self.value("criteria")), scenario_paths=self.scenario_paths,
+            criteria=self.criteria(self.value("criteria"), "criteria"), scenario_paths=self.scenario_paths,
+            search=self.search(), passing=self.criteria(self.value("pass"), "pass"),
         )
 
     def folders(self, key: str) -> tuple[Path, ...]:
@@ -84,13 +86,52 @@ class Parser:
             folders.append(folder.resolve())
         return tuple(folders)
 
-    def criteria(self, value: Mapping[str, Any]) -> tuple[Criterion, ...]:
+    def criteria(self, value: Mapping[str, Any], key: str) -> tuple[Criterion, ...]:
+        """The KPI bounds under ``key`` (``criteria`` or ``pass``)."""
         criteria = parse_criteria(value)
         for criterion in criteria:
             if criterion.low is not None and criterion.high is not None and criterion.low > criterion.high:
-                raise self.fail(f"criteria.{criterion.kpi}", f"min {criterion.low} is above max {criterion.high}",
+                raise self.fail(f"{key}.{criterion.kpi}", f"min {criterion.low} is above max {criterion.high}",
                                 "min <= max")
         return criteria
+
+    def search(self) -> Search | None:
+        """The ``search:`` key, with the checks its schema cannot express: bounds that fit the
+        axis, ``low < high``, a tolerance below the range, and no other key or rule setting
+        the searched value; ``pass:`` only beside it, ``criteria:`` never."""
+        from jsonschema import Draft202012Validator
+
+        value = self.data.get("search")
+        if value is None:
+            if "pass" in self.data:
+                raise self.fail("pass", "is the criterion of evaluate envelope, which needs a search: key",
+                                "search: {axis, low, high, tolerance} beside it (or criteria: in a campaign)")
+            return None
+        axis = SEARCH_AXES[value["axis"]]
+        if "criteria" in self.data:
+            raise self.fail("criteria", "evaluate envelope does not use criteria:",
+                            "pass: {KPI: bound} for what a passing run is")
+        head, _, field = axis.key.partition(".")
+        if head in self.data and (not field or field in self.data[head]):
+            raise self.fail(axis.key, f"sets {axis.name}, which search: searches",
+                            f"leave {axis.key} out (the search gives its values), or search another axis")
+        for key in ("exclude", "include", "cases"):
+            for i, entry in enumerate(self.data.get(key, [])):
+                for case_axis in axis.case_axes:
+                    if case_axis in entry:
+                        raise self.fail(f"{key}[{i}].{case_axis}", f"names the axis search: searches ({axis.name})",
+                                        "the other axes")
+        for bound in ("low", "high"):
+            if not Draft202012Validator(axis.value_schema).is_valid(value[bound]):
+                raise self.fail(f"search.{bound}", f"{value[bound]!r} is not allowed for axis {axis.name}",
+                                axis.value_schema["description"])
+        low, high, tolerance = float(value["low"]), float(value["high"]), float(value["tolerance"])
+        if not low < high:
+            raise self.fail("search.low", f"{low:g} is not below high {high:g}", "low < high")
+        if not tolerance < high - low:
+            raise self.fail("search.tolerance", f"{tolerance:g} is not below the range high - low = {high - low:g}",
+                            "0 < tolerance < high - low")
+        return Search(axis.name, low, high, tolerance, int(value.get("points", DEFAULT_POINTS)))
 
     def settings(self, axes: Axes, execution: Execution) -> RunSettings:
         rates = typed(Rates, self.data.get("rates", {}))

@@ -30,7 +30,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.execute import Executed, error_row, execute_run
@@ -145,12 +145,13 @@ class DaskCluster:
     def run(self, todo: list[RunSpec], out_dir: Path) -> Iterator[tuple[RunSpec, Executed]]:
         from dask.distributed import as_completed
 
-        specs = {}
+        specs, futures = {}, []
         for spec in todo:
             future = self._client.submit(execute_run, spec, out_dir, pure=False, retries=0)
             specs[future.key] = spec
-            self._futures.append(future)
-        for future in as_completed(self._futures):
+            futures.append(future)
+        self._futures.extend(futures)   # all of this session's, cancelled on an interruption
+        for future in as_completed(futures):
             spec = specs[future.key]
             try:
                 executed = future.result()
@@ -163,7 +164,8 @@ class DaskCluster:
 
 def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, *, jobs: int | None = None,
                  scheduler: str | None = None, retry_errors: bool = False, progress: bool = True,
-                 fail_fast: bool = False) -> Outcome:
+                 fail_fast: bool = False,
+                 more: Callable[[Mapping[str, Mapping[str, Any]]], Iterable[RunSpec]] | None = None) -> Outcome:
     """Execute the runs of ``campaign`` that ``out_dir`` has no valid record of.
 
     Parameters
@@ -177,6 +179,9 @@ def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, 
     retry_errors : also run again the recorded runs whose status is ``error``.
     progress : show the progress bar on stderr.
     fail_fast : stop after the first run with status ``error``.
+    more : for runs that depend on results (``evaluate envelope``): called with the rows of
+        the recorded runs (run id -> ``kpis.csv`` row) whenever the runs asked for so far are
+        recorded, it returns the next runs (already recorded ones are reused), or nothing to end.
 
     Raises
     ------
@@ -207,19 +212,31 @@ def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, 
                 bar = _progress(campaign, len(specs), resumed, progress)
                 bar.set_postfix_str(_postfix(counts))
                 last_write = time.monotonic()
-                for spec, result in backend.run(todo, out_dir):
-                    store.save(spec, result)
-                    executed += 1
-                    status = result.row["status"]
-                    counts[status] = counts.get(status, 0) + 1
-                    bar.set_postfix_str(_postfix(counts), refresh=False)
-                    bar.update()
-                    if fail_fast and status == "error":
-                        stopped = True
+                while True:
+                    for spec, result in backend.run(todo, out_dir):
+                        store.save(spec, result)
+                        executed += 1
+                        status = result.row["status"]
+                        counts[status] = counts.get(status, 0) + 1
+                        bar.set_postfix_str(_postfix(counts), refresh=False)
+                        bar.update()
+                        if fail_fast and status == "error":
+                            stopped = True
+                            break
+                        if time.monotonic() - last_write >= KPIS_REWRITE_INTERVAL:
+                            store.write_kpis()
+                            last_write = time.monotonic()
+                    chosen = () if more is None or stopped else more(store.rows)
+                    if not chosen:
                         break
-                    if time.monotonic() - last_write >= KPIS_REWRITE_INTERVAL:
-                        store.write_kpis()
-                        last_write = time.monotonic()
+                    added = store.add(chosen)
+                    if retry_errors:
+                        store.forget([spec.run_id for spec in added if store.rows.get(spec.run_id, {}).get("status")
+                                      == "error"])
+                    todo = list({spec.run_id: spec for spec in chosen if spec.run_id not in store.rows}.values())
+                    resumed += len(added) - len(todo)
+                    bar.total = len(store.specs)
+                    bar.update(len(added) - len(todo))
         except Interrupted as signalled:  # the backend has ended its workers on the way out
             interrupted = signalled.signum
         finally:
@@ -227,8 +244,8 @@ def run_campaign(campaign: Campaign, specs: tuple[RunSpec, ...], out_dir: Path, 
                 bar.close()
             if begun:
                 store.finish(executed, interrupted is not None or stopped)
-    rows = [store.rows[spec.run_id] for spec in specs if spec.run_id in store.rows]
-    return Outcome(total=len(specs), executed=executed, resumed=resumed, recorded=len(rows),
+    rows = [store.rows[spec.run_id] for spec in store.specs if spec.run_id in store.rows]
+    return Outcome(total=len(store.specs), executed=executed, resumed=resumed, recorded=len(rows),
                    invalid=len(store.invalid), status_counts=store.status_counts(),
                    failed=tuple((row["run_id"], row["message"], store.tracebacks.get(row["run_id"]))
                                 for row in rows if row["status"] == "error"),

@@ -20,6 +20,7 @@ from evaluator import defaults
 from evaluator.campaign.axes import AXES, object_schema
 from evaluator.campaign.campaign import Campaign
 from evaluator.campaign.criteria import criteria_schema
+from evaluator.campaign.envelope_search import search_schema
 from evaluator.campaign.messages import read_yaml, validate
 from evaluator.campaign.parser import Parser
 from evaluator.campaign.values import Execution, InitialOffset, Rates
@@ -92,6 +93,10 @@ def campaign_schema() -> dict[str, Any]:
                          "description": "most runs the campaign may expand to (a size guard; raise it for a bigger one)"},
             "execution": object_schema(Execution, lambda f: _EXECUTION[f.name]),
             "criteria": criteria_schema(KPIS),
+            "search": search_schema(),
+            "pass": {**criteria_schema(KPIS), "description": "evaluate envelope: KPI bounds of a passing run "
+                                                             "(min_* KPIs: at least the number, others: at most); "
+                                                             "a run passes when its status is ok and it meets them"},
             "scenario_paths": {"type": "array", "items": {"type": "string"}, "default": [],
                                "description": "folders of scenario folders searched by name before "
                                               "LATEVAL_SCENARIOS and the catalogue (relative to this file)"},

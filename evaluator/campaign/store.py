@@ -249,14 +249,7 @@ class ResultStore:
                 if leftover.is_file() and leftover.name.endswith(_TEMPORARY):
                     leftover.unlink(missing_ok=True)
         write_atomic(self.out_dir / CAMPAIGN_COPY, self.campaign.file.read_text(encoding="utf-8"))
-        for spec in self.specs:
-            record = read_record(self.out_dir, spec.run_id)
-            if record is not None:
-                self.rows[spec.run_id] = record.row
-                if record.traceback is not None:
-                    self.tracebacks[spec.run_id] = record.traceback
-            elif self.record_path(spec.run_id).exists():
-                self.invalid.append(spec.run_id)
+        self._load_records(self.specs)
         now = utc_now()
         sessions = list(self._manifest.get("sessions", [])) + [{"start": now, "end": None, **execution}]
         campaign, settings = self.campaign, self.campaign.settings
@@ -294,6 +287,35 @@ class ResultStore:
         }
         write_atomic(self.manifest_path, strict_json(self._manifest))
         self.write_kpis()
+
+    def _load_records(self, specs: Iterable[RunSpec]) -> None:
+        """Take the valid records of ``specs`` as finished runs; note the damaged ones."""
+        for spec in specs:
+            record = read_record(self.out_dir, spec.run_id)
+            if record is not None:
+                self.rows[spec.run_id] = record.row
+                if record.traceback is not None:
+                    self.tracebacks[spec.run_id] = record.traceback
+            elif self.record_path(spec.run_id).exists():
+                self.invalid.append(spec.run_id)
+
+    def add(self, specs: Iterable[RunSpec]) -> tuple[RunSpec, ...]:
+        """Append runs chosen after the folder was opened (an envelope's bisection steps, which
+        depend on the results): their valid records are loaded and the manifest lists them
+        (``run_ids``, ``run_count``, ``seeds``, the axes' values). The campaign hash stays that of the runs the
+        store was opened with."""
+        known = {spec.run_id for spec in self.specs}
+        new = tuple({spec.run_id: spec for spec in specs if spec.run_id not in known}.values())
+        if not new:
+            return
+        self.specs = (*self.specs, *new)
+        self._load_records(new)
+        axes = axis_definitions(self.campaign, self.specs)
+        self._manifest.update(run_count=len(self.specs), run_ids=[spec.run_id for spec in self.specs],
+                              seeds=list(dict.fromkeys(spec.case.seed for spec in self.specs)),
+                              friction=axes["friction"], model_errors=axes["model_errors"], axes=axes)
+        write_atomic(self.manifest_path, strict_json(self._manifest))
+        return new
 
     def save(self, spec: RunSpec, executed: Executed) -> None:
         """Record a finished run (atomically): its identity, row, time-series digest and traceback.

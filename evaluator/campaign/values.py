@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -27,6 +28,9 @@ SCENARIO_OWN = "scenario"
 """The value that selects the scenario's own friction zones or speed profile."""
 NOMINAL = "nominal"
 """The built-in model error: the controller's model is the truth."""
+DEFAULT_POINTS = 6
+"""Values of an envelope's coarse scan, ``low`` and ``high`` included, when ``search.points``
+is omitted."""
 
 
 def scenario_digest(scenario: Scenario) -> str:
@@ -197,3 +201,23 @@ class RunSettings:
         return {"duration": self.duration, "traffic_aware": self.traffic_aware, "limits": self.limits,
                 **dataclasses.asdict(self.rates), "initial_lateral_offset": self.initial.lateral_offset,
                 "initial_heading_error": self.initial.heading_error}
+
+
+@dataclass(frozen=True)
+class Search:
+    """The ``search:`` key of ``evaluate envelope``: ``axis`` (a name of
+    :data:`evaluator.campaign.envelope_search.SEARCH_AXES`) between ``low`` and
+    ``high`` (in the axis's unit) to ``tolerance``, after a coarse scan of ``points`` values."""
+
+    axis: str
+    low: float
+    high: float
+    tolerance: float
+    points: int = DEFAULT_POINTS
+
+    @property
+    def decimals(self) -> int:
+        """Decimal places the probed values inside the range are rounded to: one more than
+        the tolerance has, so a value is a short decimal (``0.406``) that a plain campaign
+        file writes exactly, and a midpoint stays strictly inside its bracket."""
+        return max(0, math.ceil(-math.log10(self.tolerance))) + 1
