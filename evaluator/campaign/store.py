@@ -302,12 +302,12 @@ class ResultStore:
     def add(self, specs: Iterable[RunSpec]) -> tuple[RunSpec, ...]:
         """Append runs chosen after the folder was opened (an envelope's bisection steps, which
         depend on the results): their valid records are loaded and the manifest lists them
-        (``run_ids``, ``run_count``, ``seeds``, the axes' values). The campaign hash stays that of the runs the
-        store was opened with."""
+        (``run_ids``, ``run_count``, ``seeds``, the axes' values). The campaign hash stays that
+        of the runs the store was opened with. Returns the runs it did not hold yet."""
         known = {spec.run_id for spec in self.specs}
         new = tuple({spec.run_id: spec for spec in specs if spec.run_id not in known}.values())
         if not new:
-            return
+            return new
         self.specs = (*self.specs, *new)
         self._load_records(new)
         axes = axis_definitions(self.campaign, self.specs)
