@@ -3,6 +3,7 @@ whose bracket plain campaign runs with the same run ids confirm."""
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -11,6 +12,8 @@ import pytest
 from evaluator.campaign.values import Search
 from evaluator.cli import main
 from evaluator.envelope.bisection import ALL_FAIL, ALL_PASS, BRACKETED, Bisection, Boundary, bisect
+
+sys.path.insert(0, str(Path(__file__).parent / "plugins"))  # faulty_plugin, for the pool's workers too
 
 
 def search(low=0.05, high=1.0, tolerance=0.01, points=6):
@@ -132,8 +135,9 @@ def test_search_belongs_to_envelope_and_envelope_needs_search(tmp_path, capsys):
 ENVELOPE = """\
 name: recovery
 description: How low a friction smc still recovers from a 1 m offset at 25 m/s, by the RMS error over 4 s.
+plugins: [faulty_plugin]
 scenarios: [straight]
-controllers: [smc]
+controllers: [smc, test_raising]
 speed_profiles: {v25: {type: constant, speed: 25.0}}
 duration: 4.0
 initial: {lateral_offset: 1.0}
@@ -156,8 +160,12 @@ def test_envelope_bracket_is_confirmed_by_plain_runs_with_the_same_run_ids(tmp_p
     file = tmp_path / "recovery.yaml"
     file.write_text(ENVELOPE)
     out = tmp_path / "envelope"
-    assert main(["envelope", str(file), "--out", str(out), "--jobs", "2"]) == 0
+    assert main(["envelope", str(file), "--out", str(out), "--jobs", "2"]) == 1   # test_raising's runs: error
     table = pd.read_csv(out / "envelope.csv")
+    # a run with status error ends its own cell's search (after its scan of 4) and no other
+    raising = table.set_index("controller").loc["test_raising"]
+    assert raising["result"] == "error" and raising["runs"] == 4 and math.isnan(raising["passing"])
+    table = table[table["controller"] == "smc"].reset_index(drop=True)
     assert list(table.columns) == ["scenario", "controller", "vehicle", "plant", "speed_profile", "model_error",
                                    "sensing", "seed", "result", "passing", "failing", "runs", "monotonic",
                                    "passing_run_id", "failing_run_id"]
@@ -167,7 +175,7 @@ def test_envelope_bracket_is_confirmed_by_plain_runs_with_the_same_run_ids(tmp_p
     # the scan (0.05, 0.367, 0.683, 1.0) and bisection of a 0.317 interval to 0.02: 4 steps
     assert row["runs"] == 4 + 4
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["run_count"] == len(manifest["run_ids"]) == 8
+    assert manifest["run_count"] == len(manifest["run_ids"]) == 8 + 4
     assert (out / "figures" / "envelope_straight.png").is_file() and (out / "figures" / "envelope_straight.pdf").is_file()
 
     # a plain campaign at the reported values: the same run ids, and each on its side of the criterion
@@ -185,7 +193,7 @@ def test_envelope_bracket_is_confirmed_by_plain_runs_with_the_same_run_ids(tmp_p
 
     # resumable: the same command reruns nothing and writes the same table
     capsys.readouterr()
-    assert main(["envelope", str(file), "--out", str(out)]) == 0
-    assert "0 run now, 8 already done" in capsys.readouterr().err
-    assert pd.read_csv(out / "envelope.csv").equals(table)
-    assert not math.isnan(row["passing"])
+    assert main(["envelope", str(file), "--out", str(out)]) == 1
+    assert "0 run now, 12 already done" in capsys.readouterr().err
+    again = pd.read_csv(out / "envelope.csv")
+    assert again[again["controller"] == "smc"].reset_index(drop=True).equals(table)

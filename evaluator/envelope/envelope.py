@@ -46,13 +46,12 @@ RESULT_COLUMNS = ("result", "passing", "failing", "runs", "monotonic", "passing_
 @dataclass(frozen=True)
 class CellResult:
     """The search of one cell: its ``case`` (the searched value at its default), the
-    :class:`Boundary` (None when a run ended in ``error``), the run ids of every value it ran
-    (value -> run id, in the order asked) and the ``error`` message, if any."""
+    :class:`Boundary` (None when a run ended in ``error``; its message is in ``kpis.csv``) and
+    the run ids of every value it ran (value -> run id, in the order asked)."""
 
     case: Case
     boundary: Boundary | None
     run_ids: dict[float, str]
-    error: str | None = None
 
 
 class Envelope:
@@ -99,12 +98,10 @@ class Envelope:
             missing = tuple(spec for spec in specs if spec.run_id not in rows)
             if missing:
                 return missing, None
-            for value, spec in zip(step, specs):
-                row = rows[spec.run_id]
-                run_ids[value] = spec.run_id
-                if row["status"] == Status.ERROR:
-                    return (), CellResult(self.cells[cell], None, run_ids, f"run {spec.run_id}: {row['message']}")
-                outcomes[value] = self.passes(row)
+            run_ids.update((value, spec.run_id) for value, spec in zip(step, specs))
+            if any(rows[spec.run_id]["status"] == Status.ERROR for spec in specs):
+                return (), CellResult(self.cells[cell], None, run_ids)
+            outcomes.update((value, self.passes(rows[spec.run_id])) for value, spec in zip(step, specs))
 
     def next_runs(self, rows: Mapping[str, Mapping[str, Any]]) -> tuple[RunSpec, ...]:
         """The runs every unfinished cell needs next (its missing scan values or its next
