@@ -7,11 +7,18 @@
 # (5 s into the R 400 m curve) and 900 m at 30 m/s (through it).
 name: envelopes
 description: >
-  Friction limit of the paper's three controllers and the Stanley and LQR baselines on the
+  Friction limit of the paper's three controllers (PBC-PI also with the gains of the stability
+  analysis, pbc_pi_margin) and the Stanley and LQR baselines on the
   three-lane highway in traffic, with the paper's sensing, at three constant speeds: the lowest
   known road friction at which the run ends ok and keeps |lateral error| within 0.5 m.
 scenarios: [highway_curves]
-controllers: [smc, ii, pbc_pi, stanley, lqr]
+controllers:
+  - smc
+  - ii
+  - pbc_pi
+  - {name: pbc_pi_margin, controller: pbc_pi, gains: {lam: 0.5, kP: 0.34, kI: 0.34}}   # controllers/pbc_pi.py MARGIN_GAINS
+  - stanley
+  - lqr
 speed_profiles:
   v15: {type: constant, speed: 15.0}
   v22: {type: constant, speed: 22.0}

@@ -96,7 +96,7 @@ SHIPPED = {
     # model-free pure pursuit once per seed
     "paper_comparison": 6 * 9 * 3 + 3,
     "friction_speed": 2 * 4 * 4 * 3 * 3,  # scenarios x controllers x friction x speeds x seeds
-    "envelopes": 5 * 3,  # the cells of evaluate envelope: controllers x speeds (the searched mu at its default)
+    "envelopes": 6 * 3,  # the cells of evaluate envelope: controllers x speeds (the searched mu at its default)
 }
 
 
