@@ -131,7 +131,7 @@ class EgoVehicle:
         self._no_law = np.zeros(0)
         self._steps: dict[float, tuple[int, int]] = {}
         self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self._path = np.array(path.samples) if isinstance(path, PolylinePath) else None
+        self._path = np.array(path.samples + (path.heading_rate,)) if isinstance(path, PolylinePath) else None
         self._speed_table = np.array([speed.breakpoints, speed.speeds])
 
         self.x = np.zeros(5)
@@ -292,8 +292,9 @@ class EgoVehicle:
                 if j >= len(log):
                     return TickResult(seg.LOG_FULL, k)
                 point = self.path.project(self.x[X], self.x[Y], self.x[PSI], state[seg.E_S])
+                # An analytic path: its curvature is its heading rate.
                 seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, point.curvature,
-                            self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
+                            point.curvature, self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
                             sensors.noise_vector, self._draws, *kalman, log)
                 steer = self._control(j, t, log[j], point.curvature)
                 seg.command(j, steer, state, log)

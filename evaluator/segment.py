@@ -33,7 +33,7 @@ from numba import njit
 from controllers.compiled import control_law
 from evaluator.longitudinal import friction_limited_acceleration
 from evaluator.road.friction import friction_law
-from evaluator.road.projection import project_on_samples, start_sample
+from evaluator.road.projection import project_on_samples, start_sample, value_at
 from evaluator.analysis.transfer import BETA, E_DOT
 from evaluator.sensing.estimation import kalman_step
 from evaluator.sensing.noise import noisy_value
@@ -45,7 +45,7 @@ from evaluator.vehicle.plants import PSI, R, VY, X, Y
 
 # Log columns.
 (C_T, C_X, C_Y, C_YAW, C_VX, C_VY, C_AX, C_YAW_RATE, C_BETA, C_AY, C_S, C_E, C_E_DOT, C_PSI_E, C_RHO,
- C_YAW_RATE_REF, C_STEER_CMD, C_STEER, C_MU, C_MEAS_YAW_RATE, C_MEAS_BETA, C_MEAS_E, C_MEAS_E_DOT,
+ C_YAW_RATE_REF, C_HEADING_RATE, C_STEER_CMD, C_STEER, C_MU, C_MEAS_YAW_RATE, C_MEAS_BETA, C_MEAS_E, C_MEAS_E_DOT,
  C_MEAS_PSI_E, C_CONTROLLER_TIME) = range(len(BASE_COLUMNS))
 C_DIAGNOSTICS = len(BASE_COLUMNS)
 """First column of the controller's diagnostics."""
@@ -70,14 +70,15 @@ EXTERNAL = -1
 
 @njit(cache=True)
 def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: float, psi_e: float, rho: float,
-            mu: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
+            heading_rate: float, mu: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
             kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, log: np.ndarray) -> None:
     """Log control step ``j`` at time ``t`` [s] with the pose's projection (s [m], e [m],
-    psi_e [rad], rho [1/m]) and friction ``mu``, and what the controller is given.
+    psi_e [rad], curvature rho [1/m], the path's d(heading)/ds ``heading_rate`` [1/m]) and
+    friction ``mu``, and what the controller is given.
 
     The measurement of step ``j`` is the truth of step ``max(j - delay, 0)`` (the first sample
     is repeated until the delay is filled) with bias and noise ``draws[j]``; in mode
-    ESTIMATED the Kalman filter, fed the delayed wheel angle and curvature, gives the
+    ESTIMATED the Kalman filter, fed the delayed wheel angle and heading rate, gives the
     sideslip and the lateral-error rate. Ideal sensing passes the truth."""
     x, y, yaw, vy, r = plant[X], plant[Y], plant[PSI], plant[VY], plant[R]
     ego[E_S] = s
@@ -89,6 +90,7 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     row[C_S], row[C_E], row[C_PSI_E], row[C_RHO] = s, e, psi_e, rho
     row[C_E_DOT] = vx * math.sin(psi_e) + vy * math.cos(psi_e)  # Frenet frame, exact for any curvature
     row[C_YAW_RATE_REF] = vx * rho
+    row[C_HEADING_RATE] = heading_rate
     row[C_STEER], row[C_MU] = ego[E_DELTA], mu
     if mode == IDEAL:
         row[C_MEAS_YAW_RATE], row[C_MEAS_BETA], row[C_MEAS_E] = r, row[C_BETA], e
@@ -105,7 +107,7 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     if mode == NOISY:
         row[C_MEAS_BETA], row[C_MEAS_E_DOT] = old[C_BETA], old[C_E_DOT]
     else:
-        kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed, old[C_STEER], old[C_RHO], yaw_rate,
+        kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed, old[C_STEER], old[C_HEADING_RATE], yaw_rate,
                     lateral_error, heading_error, True)
         kalman_started[0] = True
         row[C_MEAS_BETA], row[C_MEAS_E_DOT] = kalman_x[BETA], kalman_x[E_DOT]
@@ -187,14 +189,15 @@ def sense(j: int, t: float, ints: np.ndarray, floats: np.ndarray, plant: np.ndar
           path: np.ndarray, friction: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
           kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, log: np.ndarray) -> float:
     """Control step ``j`` at ``t`` [s] on a sampled path (see :func:`run_ticks` for the packed
-    arguments): project the pose, look up the friction and :func:`observe`; returns the
-    curvature [1/m] at the foot point."""
+    arguments): project the pose, look up the friction and the heading rate (``path[5]``) and
+    :func:`observe`; returns the curvature [1/m] at the foot point."""
     xs = path[0]
     s, e, psi_e, _, rho = project_on_samples(xs, path[1], path[2], path[3], path[4], floats[F_SPACING],
                                              ints[I_WINDOW], start_sample(ego[E_S], floats[F_PER_METRE], len(xs) - 1),
                                              plant[X], plant[Y], plant[PSI])
     mu = friction_law(friction[0], friction[1], friction[2], floats[F_FRICTION_DEFAULT], s)
-    observe(j, t, plant, ego, s, e, psi_e, rho, mu, ints[I_MODE], ints[I_DELAY], noise, draws, kalman, kalman_x,
+    heading_rate = value_at(path[5], floats[F_PER_METRE], s)
+    observe(j, t, plant, ego, s, e, psi_e, rho, heading_rate, mu, ints[I_MODE], ints[I_DELAY], noise, draws, kalman, kalman_x,
             kalman_p, kalman_started, log)
     return rho
 
@@ -215,7 +218,7 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
     tick with ``given`` and the command ``steer_in`` [rad], which then holds like a built-in
     law's. ``ints`` and
     ``floats`` are the run's settings (indices I_* and F_*), ``sync`` what the last SUMO sync
-    said and the limits (S_*); ``path`` holds the samples ``(x, y, cos, sin, curvature)`` by
+    said and the limits (S_*); ``path`` holds the samples ``(x, y, cos, sin, curvature, heading_rate)`` by
     row, ``friction`` the zones ``(starts, ends, mu)``, ``speed`` the follower's breakpoints
     and speeds. LOG_FULL asks the caller for a longer log and the same call again (the
     arguments are one packed set because each costs time at every call from Python)."""

@@ -18,14 +18,15 @@ from evaluator.files import make_folder, write_atomic
 BASE_COLUMNS = (
     "t", "x", "y", "yaw", "vx", "vy", "ax", "yaw_rate", "beta", "ay",
     "s", "lateral_error", "lateral_error_rate", "heading_error", "curvature_ref", "yaw_rate_ref",
-    "steer_cmd", "steer", "mu",
+    "heading_rate_ref", "steer_cmd", "steer", "mu",
     "meas_yaw_rate", "meas_beta", "meas_lateral_error", "meas_lateral_error_rate", "meas_heading_error",
     "controller_time",
 )
 """Units: t [s]; x, y [m] (centre of gravity); yaw [rad]; vx, vy [m/s] (body frame); ax, ay
 [m/s^2]; yaw_rate [rad/s]; beta [rad]; s [m]; lateral_error [m] (left positive);
 lateral_error_rate [m/s]; heading_error [rad]; curvature_ref [1/m]; yaw_rate_ref = vx
-curvature_ref [rad/s]; steer_cmd, steer [rad] (command, road-wheel angle); mu [-];
+curvature_ref [rad/s]; heading_rate_ref [1/m] the path's d(heading)/ds at s (the estimator's
+input); steer_cmd, steer [rad] (command, road-wheel angle); mu [-];
 meas_* what the controller was given; controller_time [s] (wall time of the call)."""
 
 

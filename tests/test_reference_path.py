@@ -293,3 +293,29 @@ def test_projection_walks_at_most_the_search_window_from_its_hint():
     assert path.project(150.0, 0.0, 0.0, 0.0).s <= 50.0 + path.spacing + 1e-9
     assert path.project(150.0, 0.0, 0.0, 120.0).s == pytest.approx(150.0)
     assert path.project(10.0, 0.0, 0.0, 190.0).s >= 140.0 - path.spacing - 1e-9
+
+
+def test_heading_rate_is_the_derivative_of_the_heading_the_path_has():
+    """heading_rate_at against finite differences of pose_at's heading (the tangent the
+    projection uses), on an arc (1/R) and on paper_circuit, whose curvature is not the heading's
+    derivative where it changes: 4.7e-4 1/m apart at most (the Savitzky-Golay value and
+    derivative kernels; measured 4.71e-4). Against the differences over 0.5 m within 1e-4 1/m
+    (5.0e-5 measured where the curvature changes fastest: the tangent is interpolated
+    linearly between samples, the rate linearly between their central differences), where the
+    curvature is 5.0e-4 off."""
+    from evaluator.scenario.scenario import load_scenario
+
+    arc, _, _ = arc_points(50.0, 0.0, 0.0, 80.0, math.pi / 2, spacing=1.0)
+    path = PolylinePath.from_points([(0.0, 0.0), (50.0, 0.0)] + arc)
+    inside = (path.s > 60.0) & (path.s < 50.0 + 40.0 * math.pi - 10.0)
+    assert np.max(np.abs(path.heading_rate[inside] * 80.0 - 1.0)) < 0.02
+    circuit = load_scenario("paper_circuit").reference_path()
+    h = 0.25
+    rates = np.array([[circuit.heading_rate_at(s), circuit.curvature_at(s),
+                       wrap_angle(circuit.pose_at(s + h)[2] - circuit.pose_at(s - h)[2]) / (2 * h)]
+                      for s in np.linspace(10.0, circuit.length - 10.0, 4000)])
+    assert np.max(np.abs(rates[:, 0] - rates[:, 2])) < 1e-4
+    assert np.max(np.abs(rates[:, 1] - rates[:, 2])) > 4e-4
+    mismatch = np.abs(circuit.curvature - circuit.heading_rate)
+    assert 4.5e-4 < mismatch.max() < 5.0e-4
+    assert circuit.heading_rate_at(-1.0) == 0.0 == circuit.heading_rate_at(circuit.length + 1.0)

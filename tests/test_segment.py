@@ -78,6 +78,6 @@ def test_pre_drawn_noise_and_compiled_sensing_equal_the_per_step_sensors():
     for j in range(ego.rows):
         truth = Measurement(log["t"][j], log["vx"][j], log["yaw_rate"][j], log["beta"][j], log["lateral_error"][j],
                             log["lateral_error_rate"][j], log["heading_error"][j])
-        measured = reference.measure(truth, log["steer"][j], log["curvature_ref"][j])
+        measured = reference.measure(truth, log["steer"][j], log["heading_rate_ref"][j])
         for field in ("yaw_rate", "beta", "lateral_error", "lateral_error_rate", "heading_error"):
             assert getattr(measured, field) == pytest.approx(log[f"meas_{field}"][j], abs=1e-12), (j, field)

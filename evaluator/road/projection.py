@@ -25,6 +25,19 @@ def start_sample(s_hint: float, per_metre: float, last: int) -> int:
 
 
 @njit(cache=True)
+def value_at(values: np.ndarray, per_metre: float, s: float) -> float:
+    """``values`` over the samples (``per_metre`` samples per m) at ``s`` [m], linear between
+    samples and zero beyond both ends (as the curvature: the path continues straight)."""
+    last = len(values) - 1
+    position = s * per_metre
+    if position < 0.0 or position > last:
+        return 0.0
+    k = min(int(position), last - 1)
+    u = position - k
+    return values[k] + u * (values[k + 1] - values[k])
+
+
+@njit(cache=True)
 def _beyond_end(xs: np.ndarray, ys: np.ndarray, cs: np.ndarray, sn: np.ndarray, spacing: float, k: int,
                 x: float, y: float, yaw: float) -> tuple[float, float, float, float, float]:
     """Projection onto the straight continuation of the path beyond sample ``k`` (0 or last)."""

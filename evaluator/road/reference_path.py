@@ -24,7 +24,17 @@ curve (measured in ``docs/SUMO.md``, ``tests/test_reference_path.py`` and
 5. the samples are re-parametrised so that every point's foot lies at its polyline arc
    length: ``s`` is the route's arc length as SUMO counts it along the lanes (the true arc
    length of the smooth curve differs by the chords' shortfall, about L^2 / 24R^2);
-6. ``curvature_rate`` is d(curvature)/ds [1/m^2] of the curvature.
+6. ``curvature_rate`` is d(curvature)/ds [1/m^2] of the curvature, ``heading_rate`` the
+   heading's own d(heading)/ds [1/m] (central differences of the samples). They differ where
+   the curvature changes: the Savitzky-Golay value and derivative are two different kernels,
+   so the curvature is not exactly the derivative of the heading (up to 4.7e-4 1/m on
+   paper_circuit, 2.4 % of its largest curvature). The curvature (the smoothed second
+   derivative, within 2 % of arcs' 1/R) is what controllers are given; the heading rate is the
+   path's yaw rate per metre, which the state estimator needs (``psi_ref_dot = vx
+   heading_rate``, :mod:`evaluator.sensing.estimation`). Deriving the curvature from the
+   heading instead puts the value kernel's edge jumps (3 % on arcs) into it, and one
+   fourth-order kernel for both overshoots on sparse lane points (0.0177 instead of 0.01 1/m
+   on an R 100 m curve mapped every 10 m).
 
 So the lateral error measured against the path holds no polyline component (no chord
 ripple): inside arcs the path is off the true arc by at most half the chords' bulge L^2 / 8R
@@ -57,7 +67,7 @@ import numpy as np
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import PathPoint, wrap_angle
-from evaluator.road.projection import project_on_samples, start_sample
+from evaluator.road.projection import project_on_samples, start_sample, value_at
 
 SAMPLE_SPACING = 0.5
 """Target spacing of the path samples [m]."""
@@ -320,7 +330,7 @@ class PolylinePath:
     Build it with :meth:`from_points`; :meth:`with_offset` gives the path shifted by a
     :class:`LateralOffset`. Read-only arrays over the samples: ``s`` [m], ``x``, ``y`` [m],
     ``heading`` (unwrapped) [rad], ``curvature`` [1/m], ``curvature_rate`` d(curvature)/ds
-    [1/m^2], ``route_s`` the arc length of the route's lanes at each sample [m] (equal to
+    [1/m^2], ``heading_rate`` d(heading)/ds [1/m] (central differences), ``route_s`` the arc length of the route's lanes at each sample [m] (equal to
     ``s`` without a lateral offset). ``curvature_window`` [m] is the smoothing window and
     ``curvature_noise`` [1/m] the estimated scatter of ``curvature`` caused by the scatter of
     the polyline's points.
@@ -343,6 +353,7 @@ class PolylinePath:
         self.heading = self._frozen(heading)
         self.curvature = self._frozen(curvature)
         self.curvature_rate = self._frozen(np.gradient(self.curvature, self.spacing))
+        self.heading_rate = self._frozen(np.gradient(self.heading, self.spacing))
         self.route_s = self.s if route_s is None else self._frozen(route_s)
         self._window = max(1, math.ceil(search_window / self.spacing))
         self._per_metre = 1.0 / self.spacing
@@ -491,6 +502,11 @@ class PolylinePath:
             return 0.0
         k, u = self._segment(s)
         return self._kappa[k] + u * (self._kappa[k + 1] - self._kappa[k])
+
+    def heading_rate_at(self, s: float) -> float:
+        """d(heading)/ds [1/m] at arc length ``s`` [m], linear between samples (zero beyond the
+        ends), the same law as the compiled loop's (:func:`evaluator.road.projection.value_at`)."""
+        return float(value_at(self.heading_rate, self._per_metre, float(s)))
 
     def project(self, x: float, y: float, yaw: float, s_hint: float | None = None) -> PathPoint:
         """The pose (x [m], y [m], yaw [rad]) in the path frame.

@@ -3,7 +3,8 @@
 The paper's set-up (Tagne Section VI): yaw rate and lateral error are measured, the sideslip
 ``beta`` and the lateral-error rate ``e_dot`` are estimated on the bicycle model. The filter's
 state is the design model's ``x = (beta, r, e_dot, e)`` of Tagne (4), its known inputs the
-road-wheel angle ``delta`` and the path curvature ``rho``:
+road-wheel angle ``delta`` and the path's heading rate per metre ``rho`` (its curvature on an
+exact path):
 
     beta_dot = a11 beta + a12 r + mu Cf/(m Vx) delta + w_a/Vx                          # Tagne (1)
     r_dot    = a21 beta + a22 r + mu Lf Cf/Iz delta + w_r                              # Tagne (1)
@@ -19,11 +20,13 @@ Unmodelled lateral acceleration that persists: a fifth state ``a_b`` [m/s^2], en
 nonlinear plant the linear tyres of the design model over-estimate the lateral force in a
 steady turn (by 0.14 m/s^2 at 3.6 m/s^2 on paper_circuit's long turn); without ``a_b`` the
 filter balanced that residual with a steady lateral-error innovation, i.e. a steady e_dot
-error of +0.009 m/s in left turns. The path's heading rate is taken as ``Vx rho``: that needs
-the path's curvature to be the derivative of its heading. The reference path's curvature is
-the Savitzky-Golay derivative and its heading the Savitzky-Golay value, which differ by up to
-4.7e-4 1/m where the curvature changes on paper_circuit (2.4 % of its largest curvature); fed
-the true heading rate instead, the filter's e_dot error falls from 62 % to 46 % of e_dot's RMS.
+error of +0.009 m/s in left turns. The path's heading rate is ``Vx rho``, so ``rho`` must be
+the derivative of the path's heading along s: the reference path's curvature is not (the
+Savitzky-Golay derivative against its value, up to 4.7e-4 1/m apart where the curvature
+changes on paper_circuit, 0.2 m/s^2 of e_ddot at 20 m/s), so the loop feeds the filter the
+path's ``heading_rate`` (:class:`evaluator.road.reference_path.PolylinePath`). On
+paper_circuit (smc, estimated sensing, seed 0) that took the RMS e_dot error from 62 % to 49 %
+of e_dot's RMS (README, "Estimation").
 
 Measurements: yaw rate ``r``, lateral error ``e`` and, when given, the heading error ``psi_e``
 through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
@@ -366,7 +369,8 @@ class SideslipKalmanFilter:
         ----------
         vx : longitudinal speed [m/s] over the interval.
         delta : road-wheel angle [rad] over the interval.
-        rho : path curvature [1/m] over the interval.
+        rho : the path's heading rate d(heading)/ds [1/m] over the interval (its curvature on an
+            exact path).
         yaw_rate_meas : measured yaw rate [rad/s].
         lateral_error_meas : measured lateral error at the centre of gravity [m].
         heading_error_meas : measured heading error [rad], or None when not measured.

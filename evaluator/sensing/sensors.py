@@ -56,7 +56,7 @@ class Sensors:
     """Turns true signals into a :class:`Measurement` at the controller rate.
 
     The delay is a whole number of controller steps (a ConfigError otherwise); until the buffer
-    is full the first sample is repeated. The estimator's inputs (steer, curvature) are delayed
+    is full the first sample is repeated. The estimator's inputs (steer, the path's heading rate) are delayed
     with the measurements, so that they belong to the same instant. ``estimator`` (used in mode ``estimated``) is a
     :class:`evaluator.sensing.estimation.SideslipKalmanFilter` or anything with its ``reset()``
     and ``step(...)`` returning an object with ``beta`` and ``lateral_error_rate``.
@@ -94,18 +94,19 @@ class Sensors:
             return np.zeros((steps, 4))
         return self.rng.standard_normal((steps, 4))
 
-    def measure(self, truth: Measurement, steer: float, curvature: float) -> Measurement:
+    def measure(self, truth: Measurement, steer: float, heading_rate: float) -> Measurement:
         """The measurement at ``truth.t`` from the true signals ``truth``; ``steer`` [rad] is
-        the road-wheel angle and ``curvature`` [1/m] the path curvature (estimator inputs).
+        the road-wheel angle and ``heading_rate`` [1/m] the path's d(heading)/ds at the foot
+        point (estimator inputs; the curvature on an analytic path).
         The same law as the compiled loop's (:func:`evaluator.segment.observe`)."""
         if self.mode == "ideal":
             return truth
-        sample = (truth, steer, curvature)
+        sample = (truth, steer, heading_rate)
         if not self._buffer:
             self._buffer.extend([sample] * (self.delay_steps + 1))
         else:
             self._buffer.append(sample)
-        old, old_steer, old_curvature = self._buffer[0]
+        old, old_steer, old_heading_rate = self._buffer[0]
         n, draw = self.noise_vector, self.draw(1)[0]
         yaw_rate = noisy_value(old.yaw_rate, n[4], n[0], draw[0])
         lateral_error = noisy_value(old.lateral_error, n[5], n[1], draw[1])
@@ -114,7 +115,7 @@ class Sensors:
         if self.mode == "noisy":
             beta, lateral_error_rate = old.beta, old.lateral_error_rate
         else:
-            estimate = self.estimator.step(vx, old_steer, old_curvature, yaw_rate, lateral_error, heading_error)
+            estimate = self.estimator.step(vx, old_steer, old_heading_rate, yaw_rate, lateral_error, heading_error)
             beta, lateral_error_rate = estimate.beta, estimate.lateral_error_rate
         return Measurement(truth.t, vx, yaw_rate, beta, lateral_error, lateral_error_rate, heading_error)
 
