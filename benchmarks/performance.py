@@ -21,9 +21,13 @@ machine load; the load average is printed with the figures. Figures:
   - *run only*: the same calls' own run time (the ``wall_time`` KPI of the run record, the
     co-simulation loop without the KPIs and the files), median and range.
 - ``traffic``: highway_curves (about 100 vehicles) for 60 s, ``ii`` with ideal sensing,
-  traffic-aware (with the paper's sensing the ego meets the traffic before 60 s): one process
-  times the evaluator's run and SUMO alone on the same network, traffic, step and seed
-  without the ego.
+  traffic-aware (with the paper's sensing the ego meets the traffic before 60 s): a process
+  times the evaluator's run (``run_cosim``) and SUMO alone on the same network, traffic, step
+  and seed without the ego, in interleaved pairs (the order alternating) after a warm-up of
+  each; two such processes per tree, the trees alternating, 8 pairs per tree in all. Printed:
+  the median of the pairs' ratios with their range, the medians of the two times, and the
+  ego's own cost (the difference of the medians) as a fraction of SUMO's, from wall time and
+  from the process's CPU time.
 - ``fixed``: the cost of a run that does not depend on its length, after a first run in the
   same process: ``T(1 s) - (T(11 s) - T(1 s)) / 10`` with T the run, its KPIs and the writing
   of its time series (medians of 3).
@@ -181,8 +185,11 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
     return rows
 
 
+TRAFFIC_REPEATS, TRAFFIC_ROUNDS = 4, 2
+"""The traffic figure: TRAFFIC_ROUNDS processes per tree, the trees alternating, each timing
+TRAFFIC_REPEATS interleaved pairs (evaluator run, SUMO alone; the order alternating)."""
 MEASURE_TRAFFIC = """
-import dataclasses, json, time
+import json, statistics, sys, time
 from controllers.base import ControllerModel
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.cosim.session import SumoSession
@@ -193,25 +200,30 @@ scenario = load_scenario("highway_curves")
 def config(duration):
     return RunConfig(scenario=scenario, controller="ii", vehicle=vehicle, traffic_aware=True,
                      controller_model=ControllerModel(vehicle, 1.0), duration=duration)
-step = config(1.0).sumo_dt
-def evaluator_run(duration):
-    started = time.perf_counter()
-    result = run_cosim(config(duration))
-    return time.perf_counter() - started, result.status
-def sumo_alone(duration):
-    started = time.perf_counter()
-    session = SumoSession(scenario.net_file, scenario.route_files, seed=0, step_length=step,
+step, seed = config(1.0).sumo_dt, config(1.0).seed
+statuses = []
+def evaluator_run():
+    statuses.append(run_cosim(config(60.0)).status)
+def sumo_alone():
+    session = SumoSession(scenario.net_file, scenario.route_files, seed=seed, step_length=step,
                           extra_options=scenario.sumo_options)
     session.start()
-    for _ in range(round(duration / step)):
+    for _ in range(round(60.0 / step)):
         session.advance()
     session.close()
-    return time.perf_counter() - started
-evaluator_run(1.0)
-runs, alone = [], []
-for _ in range(2):
-    runs.append(evaluator_run(60.0)); alone.append(sumo_alone(60.0))
-print(json.dumps({"step": step, "evaluator": min(r[0] for r in runs), "status": runs[0][1], "sumo": min(alone)}))
+def timed(function):
+    wall, cpu = time.perf_counter(), time.process_time()
+    function()
+    return time.perf_counter() - wall, time.process_time() - cpu
+run_cosim(config(1.0)); sumo_alone()
+pairs = []
+for k in range(int(sys.argv[1])):
+    if k % 2:
+        alone = timed(sumo_alone); run = timed(evaluator_run)
+    else:
+        run = timed(evaluator_run); alone = timed(sumo_alone)
+    pairs.append((run, alone))
+print(json.dumps({"step": step, "status": sorted(set(statuses)), "pairs": pairs}))
 """
 
 MEASURE_FIXED = """
@@ -248,12 +260,26 @@ def measure(tree: Path, work: Path, code: str) -> dict:
 
 
 def traffic_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, str]]:
-    row = {}
-    for label, tree in trees.items():
-        m = measure(tree, work, MEASURE_TRAFFIC)
-        row[label] = (f"{m['evaluator'] / m['sumo']:.2f}x SUMO alone ({m['evaluator']:.2f} s against "
-                      f"{m['sumo']:.2f} s at a {m['step']} s step, {m['status']})")
-    return {"highway_curves 60 s, evaluator / SUMO alone": row}
+    pairs: dict[str, list] = {label: [] for label in trees}
+    facts: dict[str, tuple] = {}
+    for _ in range(TRAFFIC_ROUNDS):
+        for label, tree in trees.items():
+            _, _, out = timed([sys.executable, "-c", MEASURE_TRAFFIC, str(TRAFFIC_REPEATS)], tree, work)
+            m = json.loads(out.strip().splitlines()[-1])
+            pairs[label] += m["pairs"]
+            facts[label] = (m["step"], "/".join(m["status"]))
+    rows: dict[str, dict[str, str]] = {}
+    for label in trees:
+        for clock, name in ((0, "wall"), (1, "CPU")):
+            runs = [run[clock] for run, _ in pairs[label]]
+            alone = [sumo[clock] for _, sumo in pairs[label]]
+            ratios = [run[clock] / sumo[clock] for run, sumo in pairs[label]]
+            own = statistics.median(runs) - statistics.median(alone)
+            rows.setdefault(f"highway_curves 60 s, evaluator / SUMO alone ({name})", {})[label] = (
+                f"{statistics.median(ratios):.2f}x ({min(ratios):.2f}-{max(ratios):.2f}; {statistics.median(runs):.3f} s "
+                f"against {statistics.median(alone):.3f} s at a {facts[label][0]} s step, {facts[label][1]}); "
+                f"the ego's own cost {own / statistics.median(alone):.2f} of SUMO's")
+    return rows
 
 
 def fixed_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, str]]:

@@ -124,6 +124,34 @@ def test_same_seed_same_numbers_other_seed_other_traffic():
     assert not np.array_equal(first.gap_leader.to_numpy(), other.gap_leader.to_numpy(), equal_nan=True)
 
 
+@pytest.mark.parametrize("name, duration, first_windows", [
+    ("highway_curves", 15.0, [("hw1", "hw2"), ("hw2",)]),  # hw1 is 380.7 m: the ego departs 318 m before its end
+    ("urban_junction", None, None)])  # cross traffic only (no leader), a junction on the route
+def test_the_route_window_gives_the_series_of_the_whole_route(name, duration, first_windows, monkeypatch):
+    """SUMO has a window of the ego's route (moveToXY's matching scans every lane of it): the
+    gaps, collisions, lanes and residuals are those of a run with the whole route."""
+    import libsumo
+
+    from evaluator.cosim import session
+
+    windows = []
+    set_route = libsumo.vehicle.setRouteID
+    monkeypatch.setattr(libsumo.vehicle, "setRouteID", lambda vehicle, route: (
+        windows.append(tuple(libsumo.route.getEdges(route))), set_route(vehicle, route)))
+    windowed = run(name, duration=duration, traffic_aware=True)
+    moves = len(windows)
+    monkeypatch.setattr(session, "ROUTE_AHEAD", math.inf)
+    monkeypatch.setattr(session, "ROUTE_BEHIND", math.inf)
+    whole = run(name, duration=duration, traffic_aware=True)
+    assert windowed.status == whole.status == "ok", (windowed.message, whole.message)
+    assert moves > 0 and len(windows) == moves  # the window moved; the whole route never did
+    if first_windows:
+        assert windows[:len(first_windows)] == first_windows
+        assert np.isfinite(windowed.timeseries.gap_leader).any() and np.isfinite(windowed.timeseries.gap_follower).any()
+    pd.testing.assert_frame_equal(windowed.timeseries.drop(columns=TIMING), whole.timeseries.drop(columns=TIMING),
+                                  check_exact=True)
+
+
 def test_linear_plant_on_straight_equals_the_sumo_free_runner():
     actuator = ActuatorParams.ideal()
     cosim = run("straight", plant="linear", actuator=actuator, duration=10.0, initial_lateral_offset=0.3)

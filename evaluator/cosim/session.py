@@ -14,6 +14,14 @@ leader gap on junction lanes can stick; so each step the ego's body (the plant's
 also checked against the bodies of the vehicles within ``BODY_RANGE`` (a context
 subscription, :mod:`evaluator.cosim.bodies`): an overlap is a collision in that step, and the
 gap to a leader within range is the distance between the two bodies.
+
+``moveToXY`` with ``keepRoute`` bit0 matches the position against every lane of every edge
+of the ego's SUMO route, ahead and behind (about 30 ns per shape point: 50 us a call on
+highway_curves' full route, 20 us on one of its edges), so the ego's SUMO route is a window
+of its full route: the edges from ``ROUTE_BEHIND`` behind its rear to the first that ends
+``ROUTE_AHEAD`` ahead of its front, renewed as it drives (about twice per edge) with a new
+route and ``setRouteID`` (``setRoute`` keeps the passed edges). SUMO's leader search runs
+along the route, and the window always reaches beyond its range.
 """
 
 from __future__ import annotations
@@ -34,6 +42,12 @@ EGO_ROUTE = "ego_route"
 KEEP_ROUTE_EXACT = 3  # bit0: map onto the ego's route only; bit1: exact position, lateral offset included
 NEIGHBOUR_RANGE = 250.0  # leader / follower search distance [m]
 BODY_RANGE = 50.0  # vehicles whose front bumper is this close to the ego's are checked body to body [m]
+ROUTE_AHEAD = NEIGHBOUR_RANGE + 50.0
+"""The ego's SUMO route reaches at least this far ahead of its front bumper [m] (the leader
+search range and more than a vehicle's length), or to the end of its full route."""
+ROUTE_BEHIND = 20.0
+"""... and keeps the edges that end less than this far behind its rear bumper [m], so that a
+pose near a junction still matches the lanes just passed."""
 
 
 class EgoObservation(NamedTuple):
@@ -77,7 +91,12 @@ class SumoSession:
         self._cg_to_front = 0.0
         self._ego_min_gap = 0.0
         self._ego_size = (0.0, 0.0)
-        self._ego_body: Body | None = None
+        self._ego_pose: tuple[float, float, float] | None = None
+        self._route: tuple[str, ...] = ()
+        self._edge_lengths: tuple[float, ...] = ()
+        self._lane_lengths: dict[str, float] = {}
+        self._window = (0, 0)
+        self._routes = 0
 
     def start(self) -> None:
         import libsumo
@@ -90,7 +109,8 @@ class SumoSession:
 
     def add_ego(self, route_edges: Sequence[str], lane_index: int, depart_pos: float,
                 vehicle: VehicleParams, speed: float) -> None:
-        """Insert the ego on ``route_edges`` (its full route) with a type of the vehicle's size."""
+        """Insert the ego on ``route_edges`` (its full route; SUMO gets the window of it that
+        the ego needs) at ``depart_pos`` [m] on the first edge, with a type of the vehicle's size."""
         sumo = self._sumo
         sumo.vehicletype.copy("DEFAULT_VEHTYPE", EGO_TYPE)
         sumo.vehicletype.setVehicleClass(EGO_TYPE, EGO_VCLASS)
@@ -104,7 +124,11 @@ class SumoSession:
         sumo.vehicletype.setEmergencyDecel(EGO_TYPE, 50.0)
         sumo.vehicletype.setColor(EGO_TYPE, (255, 0, 0, 255))
         try:
-            sumo.route.add(EGO_ROUTE, list(route_edges))
+            self._route = tuple(route_edges)
+            self._edge_lengths = tuple(min(sumo.lane.getLength(f"{edge}_{k}") for k in range(sumo.edge.getLaneNumber(edge)))
+                                       for edge in self._route)
+            self._window = (0, self._window_end(0, self._edge_lengths[0] - depart_pos))
+            sumo.route.add(EGO_ROUTE, list(self._route[:self._window[1] + 1]))
             sumo.vehicle.add(EGO_ID, EGO_ROUTE, EGO_TYPE, depart="now", departLane=str(lane_index),
                              departPos=repr(depart_pos), departSpeed=repr(speed))
         except Exception as error:
@@ -120,7 +144,7 @@ class SumoSession:
     def place_ego(self, x: float, y: float, yaw: float) -> None:
         """Move the ego so that its centre of gravity is at (x, y) [m] with yaw [rad]."""
         xf, yf = cg_to_front_bumper(x, y, yaw, self._cg_to_front)
-        self._ego_body = body_from_front(xf, yf, yaw, *self._ego_size)
+        self._ego_pose = (xf, yf, yaw)
         try:
             self._sumo.vehicle.moveToXY(EGO_ID, "", -1, xf, yf, yaw_to_sumo_angle(yaw), KEEP_ROUTE_EXACT)
         except Exception as error:
@@ -138,7 +162,47 @@ class SumoSession:
         replaces it with the true speed, which followers then use."""
         self.advance()
         self._sumo.vehicle.setPreviousSpeed(EGO_ID, speed)
-        return self.observe()
+        observation = self.observe()
+        if observation.lane_id and len(self._route) > 1:
+            self._renew_route(observation.lane_id)
+        return observation
+
+    def _window_end(self, last: int, ahead: float) -> int:
+        """Index of the last route edge the window needs when the route edge of index
+        ``last`` ends ``ahead`` [m] ahead of the ego."""
+        while ahead < ROUTE_AHEAD and last + 1 < len(self._route):
+            last += 1
+            ahead += self._edge_lengths[last]
+        return last
+
+    def _renew_route(self, lane_id: str) -> None:
+        """Move the window of the ego's SUMO route (``lane_id``: its lane after the last
+        step): add the edges of its full route that start less than ``ROUTE_AHEAD`` ahead of
+        it, drop those that end more than ``ROUTE_BEHIND`` behind it. Edge lengths are the
+        shortest lane's and junction lanes count as zero, so the window is never short of
+        these distances."""
+        vehicle = self._sumo.vehicle
+        first, last = self._window
+        index = first + vehicle.getRouteIndex(EGO_ID)
+        position = vehicle.getLanePosition(EGO_ID)
+        length = self._lane_lengths.get(lane_id)
+        if length is None:
+            length = self._lane_lengths[lane_id] = self._sumo.lane.getLength(lane_id)
+        last = self._window_end(last, length - position + sum(self._edge_lengths[index + 1:last + 1]))
+        # on a junction the route's current edge is the one before it: trim on normal lanes
+        # only, and never so that the current edge would occur earlier in the window (a loop)
+        if index > first and not lane_id.startswith(":") and self._route[index] not in self._route[first:index]:
+            behind = position - self._ego_size[0]
+            first = index
+            while first > self._window[0] and behind < ROUTE_BEHIND:
+                first -= 1
+                behind += self._edge_lengths[first]
+        if (first, last) != self._window:
+            self._routes += 1
+            name = f"{EGO_ROUTE}_{self._routes}"
+            self._sumo.route.add(name, list(self._route[first:last + 1]))
+            vehicle.setRouteID(EGO_ID, name)
+            self._window = (first, last)
 
     def observe(self) -> EgoObservation:
         """The ego and its neighbours as SUMO has them after the last step."""
@@ -146,7 +210,9 @@ class SumoSession:
         vehicle = sumo.vehicle
         x, y = vehicle.getPosition(EGO_ID)
         lane_id = vehicle.getLaneID(EGO_ID)
-        if vehicle.getIDCount() == 1:  # the ego alone: no neighbours to look for (ego-only runs)
+        # the ego alone, none to come (ego-only runs): no neighbours to look for. (The vehicles
+        # in the network and those yet to depart, a count, cheaper than getIDCount's list.)
+        if sumo.simulation.getMinExpectedNumber() == 1:
             return EgoObservation(x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=math.nan,
                                   leader_speed=math.nan, gap_follower=math.nan, collision=False, collision_with="")
         # SUMO's leader and follower distances leave out the rear vehicle's minGap.
@@ -159,21 +225,40 @@ class SumoSession:
         gap_follower = follower[1] + vehicle.getMinGap(follower[0]) if follower and follower[0] else math.nan
         partners = [c.victim if c.collider == EGO_ID else c.collider for c in sumo.simulation.getCollisions()
                     if EGO_ID in (c.collider, c.victim)]
-        bodies = self._neighbour_bodies()
-        if self._ego_body is not None:
-            partners = sorted(name for name, body in bodies.items() if overlap(self._ego_body, body)) + partners
-            if leader and leader[0] in bodies:
-                gap_leader = distance(self._ego_body, bodies[leader[0]])
+        nearby = vehicle.getContextSubscriptionResults(EGO_ID)
+        if self._ego_pose is not None and len(nearby) > 1:
+            ego = body_from_front(*self._ego_pose, *self._ego_size)
+            overlapping, leader_body = self._near_bodies(ego, nearby, leader[0] if leader else "")
+            partners = overlapping + partners
+            if leader_body is not None:
+                gap_leader = distance(ego, leader_body)
         return EgoObservation(
             x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=bool(partners),
             collision_with=partners[0] if partners else "")
 
-    def _neighbour_bodies(self) -> dict[str, Body]:
-        """The bodies of the vehicles within BODY_RANGE of the ego after the last step."""
+    def _near_bodies(self, ego: Body, nearby: dict, leader_id: str) -> tuple[list[str], Body | None]:
+        """The vehicles of ``nearby`` (the context subscription's results: those within
+        BODY_RANGE) whose bodies overlap the ego's, sorted, and the body of ``leader_id`` if it is
+        among them. A vehicle's centre lies within half its length of its front bumper, so one
+        whose front bumper is farther from the ego's centre than the two half diagonals and its
+        half length (plus 1 m against rounding) cannot overlap, and its body is not built."""
         position, angle, length, width = (self._sumo.VAR_POSITION, self._sumo.VAR_ANGLE, self._sumo.VAR_LENGTH,
                                           self._sumo.VAR_WIDTH)
-        return {name: body_from_front(*values[position], sumo_angle_to_yaw(values[angle]), values[length], values[width])
-                for name, values in self._sumo.vehicle.getContextSubscriptionResults(EGO_ID).items() if name != EGO_ID}
+        ego_reach = 0.5 * math.hypot(ego.length, ego.width) + 1.0
+        overlapping, leader_body = [], None
+        for name, values in nearby.items():
+            if name == EGO_ID:
+                continue
+            (x, y), other_length, other_width = values[position], values[length], values[width]
+            reach = ego_reach + 0.5 * (math.hypot(other_length, other_width) + other_length)
+            close = (x - ego.x) ** 2 + (y - ego.y) ** 2 < reach * reach
+            if close or name == leader_id:
+                body = body_from_front(x, y, sumo_angle_to_yaw(values[angle]), other_length, other_width)
+                if name == leader_id:
+                    leader_body = body
+                if close and overlap(ego, body):
+                    overlapping.append(name)
+        return sorted(overlapping), leader_body
 
     def close(self) -> None:
         if self._sumo is not None:
