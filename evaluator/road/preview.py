@@ -35,17 +35,14 @@ def preview(path: ReferencePath, s: float, lateral_error: float, heading_error: 
     xs, ys, path_heading = path.pose_at(s, lateral_error)
     yaw = path_heading + heading_error
     c, sn = math.cos(yaw), math.sin(yaw)
-    n = len(d)
-    x, y, heading, curvature, speed = (np.empty(n) for _ in range(5))
-    for i in range(n):
-        ahead = s + d[i]
+    points = []
+    for distance in d.tolist():
+        ahead = s + distance
         px, py, ph = path.pose_at(ahead)
         dx, dy = px - xs, py - ys
-        x[i] = c * dx + sn * dy
-        y[i] = -sn * dx + c * dy
-        heading[i] = wrap_angle(ph - yaw)
-        curvature[i] = path.curvature_at(ahead)
-        speed[i] = target_speed(ahead)
+        points.append((c * dx + sn * dy, -sn * dx + c * dy, wrap_angle(ph - yaw), path.curvature_at(ahead),
+                       target_speed(ahead)))
+    x, y, heading, curvature, speed = np.array(points, dtype=float).reshape(-1, 5).T.copy()
     return Preview(d, x, y, heading, curvature, speed)
 
 
@@ -54,6 +51,8 @@ def resolve_distances(controller: str, declared: PreviewDistances, speed: float)
     ``speed`` [m/s]) as an array; ConfigError naming the controller unless they are finite and
     >= 0."""
     values = declared(speed) if callable(declared) else declared
+    if type(values) is tuple and all(type(value) is float and 0.0 <= value < math.inf for value in values):
+        return np.array(values)  # the common case, without the checks below
     try:
         d = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):
