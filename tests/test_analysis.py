@@ -14,7 +14,7 @@ from controllers.ii import IIGains
 from controllers.pbc_pi import MARGIN_GAINS, PBCGains
 from controllers.smc import SMCGains
 from evaluator.analysis.passivity import min_re_h0, mu0
-from evaluator.analysis.pbc_gain import MARGIN, gain_margin, margin_window, stable_gains
+from evaluator.analysis.pbc_gain import MARGIN, delay_margin, gain_margin, margin_window, stable_gains
 from evaluator.analysis.stability import (ii_error_polynomial, ii_loop_poles, pbc_pi_loop_poles, routh_table,
                                           smc_sliding_poles)
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model, h0, h0_coefficients, h1, hz
@@ -368,9 +368,36 @@ def test_cli_json_is_one_object_with_the_review_figures(capsys):
     np.testing.assert_allclose(sorted(unstable), [[0.1617, -3.8203], [0.1617, 3.8203]], atol=1e-3)
     assert result["poles"]["smc"]["surface"] == [[-8.0, 0.0]]
     assert len(result["poles"]["ii"]) == 5 and all(len(pair) == 2 for pair in result["poles"]["ii"])
+    choice = result["pbc_pi_gain_choice"]
+    assert choice["variants"]["pbc_pi_margin"]["gains"]["kP"] == MARGIN_GAINS["kP"]
+    margins = {row["speed"]: row for row in choice["variants"]["pbc_pi_margin"]["per_speed"]}
+    assert all(margins[vx]["gain_margin"] >= MARGIN for vx in (10.0, 20.0, 30.0))
+    assert margins[20.0]["delay_margin"] > choice["sensing_delay"]
+    assert all(row["gain_margin"] == 0 and row["delay_margin"] == 0 for row in choice["variants"]["pbc_pi"]["per_speed"])
 
 
 def test_cli_stability_map_writes_png_and_pdf(tmp_path, capsys):
     assert main(["analyze", "--stability-map", str(tmp_path / "map"), "--speeds", "20:20:1"]) == 0
     assert (tmp_path / "map.png").stat().st_size > 10000 and (tmp_path / "map.pdf").is_file()
     assert "min kP = kI" in capsys.readouterr().out
+
+
+def test_delay_margin_is_the_exact_phase_margin_over_the_crossover_frequency():
+    """pbc_pi_margin at 20 m/s behind the 0.05 s lag: the delay that destabilises the loop is
+    min over the gain crossovers w_c (|L(jw_c)| = 1, L without delay, exact) of PM / w_c, with PM
+    the phase margin there; within 0.5 % (the code uses a Pade approximation)."""
+    gains, vx, tau = PBCGains(**MARGIN_GAINS), 20.0, 0.05
+    k = h0_coefficients(SEDAN, 1.0, vx)
+
+    def loop(w):
+        s = 1j * w
+        h0_value = (k.a * s**2 + k.b * s + k.c) / (s**2 + k.d * s + k.f)
+        return (gains.kP + gains.kI / s) * h0_value * (s + gains.lam) / s**2 / (tau * s + 1)
+
+    grid = np.logspace(-2, 3, 5001)
+    magnitude = np.abs(loop(grid)) - 1.0
+    crossovers = [brentq(lambda w: abs(loop(w)) - 1.0, grid[i], grid[i + 1])
+                  for i in np.flatnonzero(np.diff(np.sign(magnitude)))]
+    delays = [np.mod(np.angle(loop(w)) + np.pi, 2 * np.pi) / w for w in crossovers]
+    assert delay_margin(SEDAN, 1.0, vx, gains, tau) == pytest.approx(min(delays), rel=5e-3)
+    assert delay_margin(SEDAN, 1.0, vx, PBCGains(), tau) == 0.0  # the paper's gains: unstable without delay

@@ -143,10 +143,12 @@ def analysis(args: argparse.Namespace) -> dict:
     is drawn from it). Poles as ``[re, im]`` pairs [1/s]; a missing or infinite value is null."""
     from controllers.base import ControllerModel
     from controllers.ii import IIGains
-    from controllers.pbc_pi import PBCGains
+    from controllers.pbc_pi import MARGIN_GAINS, PBCGains
     from controllers.smc import SMCGains
+    from evaluator import defaults
     from evaluator.analysis.passivity import min_re_h0, mu0
-    from evaluator.analysis.pbc_gain import stable_gains
+    from evaluator.analysis.pbc_gain import delay_margin, gain_margin, stable_gains
+    from evaluator.sensing.sensors import SensorNoise
     from evaluator.analysis.stability import (ii_error_polynomial, ii_loop_poles, pbc_pi_loop_poles,
                                               routh_table, smc_sliding_poles)
     from evaluator.analysis.transfer import h0_coefficients
@@ -170,6 +172,17 @@ def analysis(args: argparse.Namespace) -> dict:
         stable = stable_gains(plant, mu, vx, pbc)
         min_gain.append({"speed": vx, "gain": _finite_or_none(stable.minimum), "interval": stable.is_interval,
                          "stable_set": [[low, _finite_or_none(high)] for low, high in stable.intervals]})
+    lag, noise = defaults.ACTUATOR_TIME_CONSTANT, SensorNoise()
+    variants = {}
+    for name, variant in (("pbc_pi", pbc), ("pbc_pi_margin", PBCGains(**MARGIN_GAINS))):
+        rows = []
+        for vx in speeds:
+            stable = stable_gains(plant, mu, vx, variant, 1.0, lag, noise.delay)  # kP = kI = g, lam of the variant
+            rows.append({"speed": vx, "gain_margin": gain_margin(stable, variant.kP) if variant.kI == variant.kP else None,
+                         "delay_margin": _finite_or_none(delay_margin(plant, mu, vx, variant, lag))})
+        variants[name] = {"gains": {"lam": variant.lam, "kP": variant.kP, "kI": variant.kI, "k0": variant.k0,
+                                    "emax": variant.emax},
+                          "steer_noise": variant.lam * variant.kP * noise.lateral_error_std, "per_speed": rows}
     return {
         "vehicle": plant.name, "source": plant.source, "speed": speed, "mu": mu, "mu_max": MAX_FRICTION,
         "controller_model": {"model_errors": model_errors, "mu": model_mu},
@@ -192,6 +205,11 @@ def analysis(args: argparse.Namespace) -> dict:
         "gains": {"ii": {"lam": ii.lam, "K1": ii.K1, "K2": ii.K2}, "smc": {"lam": smc.lam},
                   "pbc_pi": {"lam": pbc.lam, "kP": pbc.kP, "kI": pbc.kI, "ke_max": pbc.ke_max}},
         "pbc_pi_min_stable_gain": min_gain,
+        # With the run's steering lag and sensing delay, ke = 1: gain margin of kP = kI (the factor
+        # to either end of its stable interval, 0 when unstable) and delay margin [s] (the loop
+        # delay, sensing delay included, that destabilises it); steer_noise = lam kP sigma_e [rad].
+        "pbc_pi_gain_choice": {"actuator_lag": lag, "sensing_delay": noise.delay,
+                               "lateral_error_noise": noise.lateral_error_std, "variants": variants},
     }
 
 
@@ -265,3 +283,25 @@ def _print_text(result: dict) -> None:
     smc = poles["smc"]
     print(f"  {'smc':<7} {'sliding':<9} surface {smc['surface'][0][0]:g}; zero dynamics"
           f" {_format_poles(_complex(smc['zero_dynamics']))}   (super-twisting is not linear: the dynamics on s = 0)")
+
+    choice = result["pbc_pi_gain_choice"]
+    print()
+    print(f"PBC-PI with a {choice['actuator_lag']:g} s steering lag and a {choice['sensing_delay'] * 1000:g} ms sensing delay"
+          " (ke = 1): gain margin of kP = kI (factor to the nearer end of its stable interval) and delay margin"
+          " [s] (loop delay that destabilises it, sensing delay included):")
+    names = list(choice["variants"])
+    for name in names:
+        variant = choice["variants"][name]
+        gains = ", ".join(f"{key} {value:g}" for key, value in variant["gains"].items())
+        print(f"  {name}: {gains}; steering noise lam kP sigma_e = {variant['steer_noise'] * 1000:.3g} mrad"
+              f" (sigma_e = {choice['lateral_error_noise']:g} m)")
+    print(f"{'Vx [m/s]':>10}" + "".join(f"  {name + ' GM':>18}  {name + ' DM':>18}" for name in names))
+    for i, vx in enumerate(row["speed"] for row in choice["variants"][names[0]]["per_speed"]):
+        cells = []
+        for name in names:
+            row = choice["variants"][name]["per_speed"][i]
+            margin = "n/a (kP != kI)" if row["gain_margin"] is None else f"{row['gain_margin']:.3g}"
+            delay = row["delay_margin"]
+            delay = "> 0.5" if delay is None else "unstable" if delay == 0 else f"{delay:.4f}"
+            cells.append(f"  {margin:>18}  {delay:>18}")
+        print(f"{vx:>10.4g}" + "".join(cells))

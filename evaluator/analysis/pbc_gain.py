@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from controllers.pbc_pi import PBCGains
-from evaluator.analysis.stability import pbc_pi_loop_matrix
+from evaluator.analysis.stability import pbc_pi_loop_matrix, pbc_pi_loop_poles
 from evaluator.vehicle.params import VehicleParams
 
 SCAN_LOW, SCAN_HIGH, SCAN_POINTS = 1e-4, 1e2, 121
@@ -151,3 +151,29 @@ def margin_gains(plant: VehicleParams, mu: float, speeds: Sequence[float], actua
         if window:
             return MarginChoice(lam, window, sets)
     return None
+
+
+DELAY_SCAN_HIGH, DELAY_SCAN_POINTS = 0.5, 101
+"""The scanned loop delays [s]: 0 to 0.5 s in 5 ms steps."""
+
+
+def delay_margin(plant: VehicleParams, mu: float, vx: float, gains: PBCGains, actuator_lag: float = 0.0) -> float:
+    """The smallest loop delay [s] that makes the PBC-PI loop (``ke = 1``) unstable: 0 when it is
+    unstable without delay, ``math.inf`` when it is stable up to :data:`DELAY_SCAN_HIGH`. A scan
+    of :data:`DELAY_SCAN_POINTS` delays, then bisection to :data:`BISECTION_RTOL` (the delay
+    as a Pade approximation, :data:`evaluator.analysis.stability.PADE_ORDER`)."""
+
+    def stable(delay: float) -> bool:
+        return bool(np.max(pbc_pi_loop_poles(plant, mu, vx, gains, 1.0, actuator_lag, delay).real) < 0.0)
+
+    if not stable(0.0):
+        return 0.0
+    delays = np.linspace(0.0, DELAY_SCAN_HIGH, DELAY_SCAN_POINTS)
+    for previous, delay in zip(delays[:-1], delays[1:]):
+        if not stable(float(delay)):
+            low, high = float(previous), float(delay)
+            while high - low > BISECTION_RTOL * high:
+                middle = 0.5 * (low + high)
+                low, high = (middle, high) if stable(middle) else (low, middle)
+            return low
+    return math.inf
