@@ -52,10 +52,17 @@ def _projection(points, axis: tuple[float, float]) -> tuple[float, float]:
 def overlap(a: Body, b: Body) -> bool:
     """Whether the bodies overlap (share interior points); bodies farther apart than their
     half diagonals together are ruled out first."""
+    return not _circles_apart(a, b) and _corners_overlap(a, b, corners(a), corners(b))
+
+
+def _circles_apart(a: Body, b: Body) -> bool:
+    """Whether the circles of the bodies' half diagonals around their centres are apart."""
     reach = math.hypot(a.length, a.width) + math.hypot(b.length, b.width)
-    if (a.x - b.x) ** 2 + (a.y - b.y) ** 2 >= 0.25 * reach * reach:
-        return False
-    ca, cb = corners(a), corners(b)
+    return (a.x - b.x) ** 2 + (a.y - b.y) ** 2 >= 0.25 * reach * reach
+
+
+def _corners_overlap(a: Body, b: Body, ca, cb) -> bool:
+    """The separating-axis test of the bodies ``a``, ``b`` with corners ``ca``, ``cb``."""
     for axis in (*_axes(a), *_axes(b)):
         low_a, high_a = _projection(ca, axis)
         low_b, high_b = _projection(cb, axis)
@@ -64,18 +71,22 @@ def overlap(a: Body, b: Body) -> bool:
     return True
 
 
-def _point_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    t = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)
-    t = min(max(t, 0.0), 1.0)
-    return math.hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy)
-
-
 def distance(a: Body, b: Body) -> float:
-    """Smallest distance between the bodies [m], 0 when they overlap."""
-    if overlap(a, b):
-        return 0.0
+    """Smallest distance between the bodies [m], 0 when they overlap: the smallest distance
+    from a corner of one to an edge (segment) of the other."""
     ca, cb = corners(a), corners(b)
-    return min(_point_segment(p, edge_start, edge_end)
-               for points, other in ((ca, cb), (cb, ca)) for p in points
-               for edge_start, edge_end in zip(other, other[1:] + other[:1]))
+    if not _circles_apart(a, b) and _corners_overlap(a, b, ca, cb):
+        return 0.0
+    best = math.inf
+    for points, other in ((ca, cb), (cb, ca)):
+        for k in range(4):
+            (start_x, start_y), (end_x, end_y) = other[k - 1], other[k]
+            dx, dy = end_x - start_x, end_y - start_y
+            length2 = dx * dx + dy * dy
+            for px, py in points:
+                t = ((px - start_x) * dx + (py - start_y) * dy) / length2
+                t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+                gap = math.hypot(px - start_x - t * dx, py - start_y - t * dy)
+                if gap < best:
+                    best = gap
+    return best
