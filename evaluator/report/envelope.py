@@ -1,7 +1,8 @@
 """Figures of an operating envelope (``evaluate envelope``), from its ``envelope.csv`` table.
 
 - ``figures/envelope_<scenario>``: the boundary per controller: for each cell a bar from its
-  failing to its passing value (passing ``o``, failing ``x``), one colour per combination of
+  failing to its passing value (passing ``o``, failing ``x``; the values written beside it, and
+  whether the scan was not monotonic), one colour per combination of
   the other axes that vary (speed profile, seed, ...); cells without a change over the range
   are written as ``all pass`` / ``all fail`` (or ``error``) at mid-range.
 - ``figures/envelope_speed_<scenario>``, when the campaign sweeps two or more constant speed
@@ -62,7 +63,8 @@ def boundary_figure(rows: pd.DataFrame, search: Search, scenario: str, figures_d
             panel.plot([x, x], [row["failing"], row["passing"]], color=colors[index], linewidth=3)
             panel.plot([x], [row["passing"]], "o", color=colors[index])
             panel.plot([x], [row["failing"]], "x", color=colors[index])
-            panel.annotate(f"{row['passing']:g} / {row['failing']:g}", (x, max(row["passing"], row["failing"])),
+            note = "" if row["monotonic"] else " (scan not monotonic)"
+            panel.annotate(f"{row['passing']:g} / {row['failing']:g}{note}", (x, max(row["passing"], row["failing"])),
                            xytext=(4, 4), textcoords="offset points", fontsize="x-small", color=colors[index])
         else:
             panel.text(x, middle, RESULT_TEXT[row["result"]], rotation=90, ha="center", va="center",
