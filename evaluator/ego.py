@@ -76,6 +76,16 @@ class Limits:
     end_s: float = math.inf
 
 
+def sync_vector(limits: Limits) -> np.ndarray:
+    """The packed sync of :meth:`EgoVehicle.run_synced` (indices ``evaluator.segment.S_*``)
+    with the ``limits`` and a sync without SUMO (no collision, on a lane, no leader)."""
+    values = np.empty(seg.S_SIZE)
+    values[seg.S_GAP_LEADER:seg.S_SUMO_RESIDUAL + 1] = (math.nan, math.nan, 0.0, 1.0, 0.0)
+    values[seg.S_MAX_LATERAL_ERROR:] = (limits.max_lateral_error, limits.max_heading_error,
+                                        limits.desync_threshold, limits.end_s)
+    return values
+
+
 @dataclass
 class TickResult:
     """How :meth:`EgoVehicle.run_ticks` ended: ``code`` (one of the ``evaluator.segment``
@@ -213,12 +223,21 @@ class EgoVehicle:
                   limits: Limits = Limits(), sync: SyncState = SyncState()) -> TickResult:
         """Run ticks ``k0 .. k0 + n - 1`` of ``tick`` [s] (a control step every
         ``control_dt``); ``last_tick`` is the tick at which the duration is reached."""
+        values = sync_vector(limits)
+        values[seg.S_GAP_LEADER:seg.S_SUMO_RESIDUAL + 1] = (sync.gap_leader, sync.leader_speed, sync.collision,
+                                                            sync.on_lane, sync.sumo_residual)
+        return self.run_synced(k0, n, tick, last_tick, values)
+
+    def run_synced(self, k0: int, n: int, tick: float, last_tick: int | None, values: np.ndarray) -> TickResult:
+        """:meth:`run_ticks` with the last SUMO sync and the limits packed in ``values``
+        (:func:`sync_vector`, indices ``evaluator.segment.S_*``), as the co-simulation loop
+        keeps them between syncs."""
         control_every, substeps = self._steps_of(tick)
         while True:
             if self._path is not None:
-                result = self._run_sampled(k0, n, -1 if last_tick is None else last_tick, tick, limits, sync)
+                result = self._run_sampled(k0, n, -1 if last_tick is None else last_tick, tick, values)
             else:
-                result = self._run_python(k0, n, control_every, last_tick, tick, substeps, limits, sync)
+                result = self._run_python(k0, n, control_every, last_tick, tick, substeps, values)
             if result.code != seg.LOG_FULL:
                 break
             self._grow_log()
@@ -230,14 +249,11 @@ class EgoVehicle:
         self.rows = max(self.rows, last_control + 1)
         return result
 
-    def _run_sampled(self, k0: int, n: int, last_tick: int, tick: float, limits: Limits,
-                     sync: SyncState) -> TickResult:
+    def _run_sampled(self, k0: int, n: int, last_tick: int, tick: float, values: np.ndarray) -> TickResult:
         """The ticks in :func:`evaluator.segment.run_ticks`: in one call for a built-in law,
         else one call per control step with the controller called from Python in between."""
         ints, floats = self._settings(tick)
         controller = self.controller
-        values = np.array([sync.gap_leader, sync.leader_speed, sync.collision, sync.on_lane, sync.sumo_residual,
-                           limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s])
         law = (controller.law_gains, controller.law_model, controller.law_state) if self._law is not None else \
             (self._no_law, self._no_law, self._no_law)
         end, given, steer = k0 + n, False, math.nan
@@ -279,12 +295,12 @@ class EgoVehicle:
             row[seg.C_DIAGNOSTICS + i] = diagnostics[name]
         return float(steer)
 
-    def _run_python(self, k0, n, control_every, last_tick, tick, substeps, limits, sync) -> TickResult:
+    def _run_python(self, k0, n, control_every, last_tick, tick, substeps, values) -> TickResult:
         """The loop of :func:`evaluator.segment.run_ticks` from Python, for a path that is not
         sampled (:meth:`evaluator.road.path.ReferencePath.project`)."""
         speed, profile, log, state = self.speed, self.speed.profile, self.log, self.state
         sensors, kalman = self.sensors, self._kalman
-        limit_values = (limits.max_lateral_error, limits.max_heading_error, limits.desync_threshold, limits.end_s)
+        gap_leader, leader_speed, collision, on_lane, sumo_residual, *limit_values = values.tolist()
         for k in range(k0, k0 + n):
             t = k * tick
             if k % control_every == 0:
@@ -300,7 +316,7 @@ class EgoVehicle:
                 seg.command(j, steer, state, log)
                 if not math.isfinite(steer):
                     return TickResult(seg.BAD_STEER, k)
-                code = seg.check(j, log, sync.collision, sync.on_lane, sync.sumo_residual, *limit_values)
+                code = seg.check(j, log, collision != 0.0, on_lane != 0.0, sumo_residual, *limit_values)
                 if code != seg.CONTINUE:
                     return TickResult(code, k)
             if last_tick is not None and k >= last_tick:
@@ -308,7 +324,7 @@ class EgoVehicle:
             if not seg.advance_tick(t, tick, substeps, self.plant_dt, self.x, state, self.model, self._p,
                                     *self._actuator, speed.kind, speed.breakpoints, speed.speeds, speed.constant,
                                     profile.max_acceleration, profile.max_deceleration, self.traffic_aware,
-                                    sync.gap_leader, sync.leader_speed, self._idm):
+                                    gap_leader, leader_speed, self._idm):
                 return TickResult(seg.DIVERGED, k)
         return TickResult(seg.CONTINUE, k0 + n)
 

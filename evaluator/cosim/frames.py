@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from numba import njit
+
 
 def yaw_to_sumo_angle(yaw: float) -> float:
     """Compass degrees [0, 360) of a yaw [rad]."""
@@ -20,6 +22,8 @@ def sumo_angle_to_yaw(angle: float) -> float:
     return math.radians(90.0 - angle)
 
 
+@njit(cache=True)
 def cg_to_front_bumper(x: float, y: float, yaw: float, distance: float) -> tuple[float, float]:
-    """Front bumper centre [m] of a vehicle whose centre of gravity is at (x, y) [m]."""
+    """Front bumper centre [m] of a vehicle whose centre of gravity is at (x, y) [m]
+    (numba-compiled: the co-simulation loop's per-sync columns call it too)."""
     return x + distance * math.cos(yaw), y + distance * math.sin(yaw)

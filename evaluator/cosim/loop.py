@@ -24,13 +24,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from controllers.base import BadCommand
 from evaluator import defaults
 from evaluator import segment as seg
 from evaluator.cosim.frames import cg_to_front_bumper
 from evaluator.cosim.session import SumoSession
-from evaluator.ego import EgoVehicle, InitialCondition, Limits, SyncState
+from evaluator.ego import EgoVehicle, InitialCondition, Limits, sync_vector
 from evaluator.errors import EvaluatorError
 from evaluator.road.lane_departure import LaneDeparture
 from evaluator.run_setup import ControlSetup
@@ -38,12 +39,12 @@ from evaluator.scenario.scenario import FrictionProfile
 from evaluator.speed import SpeedProfile
 from evaluator.status import STATUSES, Status  # noqa: F401 (STATUSES re-exported for callers of the loop)
 from evaluator.validation import require_finite, require_friction, require_positive, whole_ratio
-from evaluator.vehicle.params import VehicleParams
 from evaluator.vehicle.plants import PSI, X, Y
 
 COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_speed_residual",
                  "lane_departure", "collision")
-SUMO_RESIDUAL, COLLISION = COSIM_COLUMNS.index("sumo_residual"), COSIM_COLUMNS.index("collision")
+(GAP_LEADER, GAP_FOLLOWER, TTC, SUMO_RESIDUAL, SUMO_SPEED_RESIDUAL, LANE_DEPARTURE,
+ COLLISION) = range(len(COSIM_COLUMNS))
 """Units: gap_leader, gap_follower [m] bumper to bumper (nan: none within 250 m); ttc [s] time
 to collision with the leader (inf when not closing); sumo_residual [m] distance between SUMO's
 ego front bumper and the plant's; sumo_speed_residual [m/s] SUMO's ego speed minus the plant's;
@@ -151,20 +152,22 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
         observation = session.step(ego.vx)
         k = 0
+        columns, sync = np.empty(len(COSIM_COLUMNS)), sync_vector(limits)
+        cg_to_front = config.vehicle.cg_to_front_bumper
         while True:
-            sync = _sync_columns(observation, ego, config.vehicle, departure.of(ego, path))
-            state = SyncState(bool(sync[COLLISION]), bool(observation.lane_id), sync[SUMO_RESIDUAL],
-                              observation.gap_leader, observation.leader_speed)
+            sync_columns(ego.x, ego.state, cg_to_front, observation.x, observation.y, observation.speed,
+                         observation.gap_leader, observation.leader_speed, observation.gap_follower,
+                         observation.collision, bool(observation.lane_id), departure.of(ego, path), columns, sync)
             first_row = ego.rows
-            result = ego.run_ticks(k, sumo_every, tick, n_ticks, limits, state)
+            result = ego.run_synced(k, sumo_every, tick, n_ticks, sync)
             if len(cosim_log) < len(ego.log):
                 cosim_log = np.concatenate((cosim_log, np.full((len(ego.log) - len(cosim_log), len(COSIM_COLUMNS)),
                                                                 np.nan)))
-            cosim_log[first_row:ego.rows] = sync
+            cosim_log[first_row:ego.rows] = columns
             k = result.k
             t = k * tick
             if result.code != seg.CONTINUE:
-                status, message = _ending(result, ego, observation, state.sumo_residual, config)
+                status, message = _ending(result, ego, observation, sync[seg.S_SUMO_RESIDUAL], config)
                 break
             session.place_ego(ego.x[X], ego.x[Y], ego.x[PSI])
             observation = session.step(ego.vx)
@@ -217,12 +220,26 @@ def _ending(result, ego: EgoVehicle, observation, sumo_residual: float, config: 
     return Status.DESYNC, f"SUMO's ego is {sumo_residual:.3f} m from the plant's at t = {t:.2f} s"
 
 
-def _sync_columns(observation, ego: EgoVehicle, vehicle: VehicleParams, departure: bool) -> np.ndarray:
-    """Residuals, gaps and flags of the last SUMO step (the COSIM_COLUMNS of the next log rows;
-    ``departure``: the lane-departure flag of the pose placed in SUMO)."""
-    xf, yf = cg_to_front_bumper(ego.x[X], ego.x[Y], ego.x[PSI], vehicle.cg_to_front_bumper)
-    closing = ego.vx - observation.leader_speed
-    ttc = observation.gap_leader / closing if closing > 0 else math.inf
-    return np.array([observation.gap_leader, observation.gap_follower, ttc,
-                     math.hypot(observation.x - xf, observation.y - yf), observation.speed - ego.vx,
-                     float(departure), float(observation.collision)])
+@njit(cache=True)
+def sync_columns(plant: np.ndarray, ego: np.ndarray, cg_to_front: float, sumo_x: float, sumo_y: float,
+                 sumo_speed: float, gap_leader: float, leader_speed: float, gap_follower: float, collision: bool,
+                 on_lane: bool, departure: bool, columns: np.ndarray, sync: np.ndarray) -> None:
+    """Residuals, gaps and flags of the last SUMO step into ``columns`` (the COSIM_COLUMNS of
+    the next log rows) and what the next ticks need of them into ``sync`` (indices
+    ``evaluator.segment.S_*``), from the plant state ``plant``, the ego's scalar state ``ego``
+    (``evaluator.segment.E_*``), the front bumper ``cg_to_front`` [m] ahead of the centre of
+    gravity, SUMO's ego (front bumper ``sumo_x``, ``sumo_y`` [m], ``sumo_speed`` [m/s], on a
+    lane or not), its leader and follower (:class:`evaluator.cosim.session.EgoObservation`)
+    and ``departure``, the lane-departure flag of the pose placed in SUMO."""
+    vx = ego[seg.E_VX]
+    xf, yf = cg_to_front_bumper(plant[X], plant[Y], plant[PSI], cg_to_front)
+    closing = vx - leader_speed
+    columns[GAP_LEADER], columns[GAP_FOLLOWER] = gap_leader, gap_follower
+    columns[TTC] = gap_leader / closing if closing > 0 else math.inf
+    columns[SUMO_RESIDUAL] = math.hypot(sumo_x - xf, sumo_y - yf)
+    columns[SUMO_SPEED_RESIDUAL] = sumo_speed - vx
+    columns[LANE_DEPARTURE] = 1.0 if departure else 0.0
+    columns[COLLISION] = 1.0 if collision else 0.0
+    sync[seg.S_GAP_LEADER], sync[seg.S_LEADER_SPEED] = gap_leader, leader_speed
+    sync[seg.S_COLLISION], sync[seg.S_ON_LANE] = columns[COLLISION], 1.0 if on_lane else 0.0
+    sync[seg.S_SUMO_RESIDUAL] = columns[SUMO_RESIDUAL]
