@@ -373,6 +373,7 @@ def test_cli_json_is_one_object_with_the_review_figures(capsys):
     margins = {row["speed"]: row for row in choice["variants"]["pbc_pi_margin"]["per_speed"]}
     assert all(margins[vx]["gain_margin"] >= MARGIN for vx in (10.0, 20.0, 30.0))
     assert margins[20.0]["delay_margin"] > choice["sensing_delay"]
+    assert len(margins[30.0]["stable_set"]) == 2 and len(margins[20.0]["stable_set"]) == 1  # cf. the stability map
     assert all(row["gain_margin"] == 0 and row["delay_margin"] == 0 for row in choice["variants"]["pbc_pi"]["per_speed"])
 
 

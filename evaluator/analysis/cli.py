@@ -179,7 +179,8 @@ def analysis(args: argparse.Namespace) -> dict:
         for vx in speeds:
             stable = stable_gains(plant, mu, vx, variant, 1.0, lag, noise.delay)  # kP = kI = g, lam of the variant
             rows.append({"speed": vx, "gain_margin": gain_margin(stable, variant.kP) if variant.kI == variant.kP else None,
-                         "delay_margin": _finite_or_none(delay_margin(plant, mu, vx, variant, lag))})
+                         "delay_margin": _finite_or_none(delay_margin(plant, mu, vx, variant, lag)),
+                         "stable_set": [[low, _finite_or_none(high)] for low, high in stable.intervals]})
         variants[name] = {"gains": {"lam": variant.lam, "kP": variant.kP, "kI": variant.kI, "k0": variant.k0,
                                     "emax": variant.emax},
                           "steer_noise": variant.lam * variant.kP * noise.lateral_error_std, "per_speed": rows}
@@ -207,7 +208,8 @@ def analysis(args: argparse.Namespace) -> dict:
         "pbc_pi_min_stable_gain": min_gain,
         # With the run's steering lag and sensing delay, ke = 1: gain margin of kP = kI (the factor
         # to either end of its stable interval, 0 when unstable) and delay margin [s] (the loop
-        # delay, sensing delay included, that destabilises it); steer_noise = lam kP sigma_e [rad].
+        # delay, sensing delay included, that destabilises it), the stable set of kP = kI at the
+        # variant's lam; steer_noise = lam kP sigma_e [rad].
         "pbc_pi_gain_choice": {"actuator_lag": lag, "sensing_delay": noise.delay,
                                "lateral_error_noise": noise.lateral_error_std, "variants": variants},
     }
@@ -300,8 +302,14 @@ def _print_text(result: dict) -> None:
         cells = []
         for name in names:
             row = choice["variants"][name]["per_speed"][i]
-            margin = "n/a (kP != kI)" if row["gain_margin"] is None else f"{row['gain_margin']:.3g}"
+            margin = ("n/a (kP != kI)" if row["gain_margin"] is None else "0 (unstable)" if row["gain_margin"] == 0
+                      else f"{row['gain_margin']:.3g}")
             delay = row["delay_margin"]
             delay = "> 0.5" if delay is None else "unstable" if delay == 0 else f"{delay:.4f}"
             cells.append(f"  {margin:>18}  {delay:>18}")
         print(f"{vx:>10.4g}" + "".join(cells))
+    for name in names:
+        for row in choice["variants"][name]["per_speed"]:
+            if len(row["stable_set"]) > 1:
+                print(f"  {name} at {row['speed']:g} m/s: stable kP = kI in " + ", ".join(
+                    f"[{low:.4g}, {high:.4g}]" if high is not None else f"[{low:.4g}, inf)" for low, high in row["stable_set"]))
