@@ -330,6 +330,18 @@ def max_abs_longitudinal_jerk(trajectory: pd.DataFrame, settings: KpiSettings) -
     return float(np.max(np.abs(np.diff(_values(trajectory, "ax")) / np.diff(_values(trajectory, "t")))))
 
 
+def rms_sideslip(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Time-weighted RMS of the true sideslip ``beta`` [rad], the scale of
+    :func:`rms_sideslip_estimate_error`."""
+    return _time_rms(_values(trajectory, "t"), _values(trajectory, "beta"))
+
+
+def rms_lateral_error_rate(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
+    """Time-weighted RMS of the true lateral-error rate [m/s], the scale of
+    :func:`rms_lateral_error_rate_estimate_error`."""
+    return _time_rms(_values(trajectory, "t"), _values(trajectory, "lateral_error_rate"))
+
+
 def rms_sideslip_estimate_error(trajectory: pd.DataFrame, settings: KpiSettings) -> float:
     """Time-weighted RMS of ``meas_beta - beta`` [rad]: the sideslip the controller was given
     (estimated, or the delayed truth) against the true sideslip of the same row, so the
@@ -412,6 +424,9 @@ KPIS: dict[str, KpiDef] = {kpi.name: kpi for kpi in (
            max_friction_utilisation, ("ax", "ay", "mu")),
     KpiDef("max_abs_longitudinal_jerk", "m/s^3", "largest |longitudinal jerk|", max_abs_longitudinal_jerk,
            ("t", "ax")),
+    KpiDef("rms_sideslip", "rad", "time-weighted RMS of the true sideslip", rms_sideslip, ("t", "beta")),
+    KpiDef("rms_lateral_error_rate", "m/s", "time-weighted RMS of the true lateral-error rate", rms_lateral_error_rate,
+           ("t", "lateral_error_rate")),
     KpiDef("rms_sideslip_estimate_error", "rad", "time-weighted RMS error of the sideslip given to the controller",
            rms_sideslip_estimate_error, ("t", "beta", "meas_beta")),
     KpiDef("rms_lateral_error_rate_estimate_error", "m/s",

@@ -236,6 +236,10 @@ def test_estimate_errors_are_time_weighted_rms_of_the_differences():
                                      meas_lateral_error_rate=e_dot + 0.01 * np.sin(2 * np.pi * t)))
     assert result["rms_sideslip_estimate_error"] == pytest.approx(2e-3, rel=1e-12)
     assert result["rms_lateral_error_rate_estimate_error"] == pytest.approx(0.01 / math.sqrt(2), rel=1e-9)
+    # The truths: 0.01 cos(t) over 10 s, mean square (1/2 + sin(20)/40) 1e-4, and 0.3 sin(t/2),
+    # mean square (1/2 - sin(10)/20) 0.09 (closed forms; trapezoid error below 1e-5 relative).
+    assert result["rms_sideslip"] == pytest.approx(0.01 * math.sqrt(0.5 + math.sin(20.0) / 40.0), rel=1e-5)
+    assert result["rms_lateral_error_rate"] == pytest.approx(0.3 * math.sqrt(0.5 - math.sin(10.0) / 20.0), rel=1e-5)
 
 
 def test_sumo_free_run_gives_nan_only_for_sumo_kpis():
@@ -266,7 +270,7 @@ def test_registry_names_units_and_order_are_stable():
         "max_abs_steer", "max_abs_steer_rate", "rms_steer_rate", "steer_total_variation",
         "steer_chattering_index", "max_abs_lateral_acceleration", "max_abs_lateral_jerk",
         "max_abs_longitudinal_acceleration", "max_friction_utilisation", "max_abs_longitudinal_jerk",
-        "rms_sideslip_estimate_error", "rms_lateral_error_rate_estimate_error",
+        "rms_sideslip", "rms_lateral_error_rate", "rms_sideslip_estimate_error", "rms_lateral_error_rate_estimate_error",
         "lane_departure_count", "collision_count", "min_gap_to_leader", "min_time_to_collision",
         "mean_controller_time", "max_controller_time"]
     assert list(RUN_KPIS) == ["wall_time", "real_time_factor"]

@@ -18,6 +18,7 @@ from evaluator.cosim.loop import COSIM_COLUMNS
 from evaluator.kpi import FAILURE_KPIS, KPIS, RUN_KPIS, KpiSettings, compute_kpis, failure_kpis
 from evaluator.report import ReportError, build_report
 from evaluator.report.claims import FAILS, HOLDS, UNCHECKED, paper_claims
+from evaluator.report.estimation import estimation_table
 from evaluator.report.figures import _draw_runs, log_scale_interval, new_figure
 from evaluator.report.results import AXES, load_results
 from evaluator.report.summary import SUMMARY_COLUMNS, kpi_statistics
@@ -499,3 +500,46 @@ def test_claims_are_checked_once_per_pbc_pi_variant(tmp_path):
     assert "pbc_pi_margin 5.0 cm" in nominal.finding and "pbc_pi " not in nominal.finding
     build_report(out)
     assert "### Scenario paper_circuit, PBC-PI as pbc_pi_margin" in (out / "report.md").read_text()
+
+
+# The state-estimation section against numbers worked out by hand.
+def _run(controller, sensing, seed, beta_error, beta_rms, rate_error, rate_rms, status="ok"):
+    return ({"controller": controller, "sensing": sensing}, seed, status, None,
+            {"rms_sideslip_estimate_error": beta_error, "rms_sideslip": beta_rms,
+             "rms_lateral_error_rate_estimate_error": rate_error, "rms_lateral_error_rate": rate_rms})
+
+
+@pytest.fixture(scope="module")
+def estimation_dir(tmp_path_factory):
+    runs = [
+        # smc estimated: errors 0.4 and 0.6 mrad of sideslips 4 and 12 mrad RMS (10 % and 5 %:
+        # mean 7.5 %), e_dot errors 0.006 and 0.010 m/s of 0.02 and 0.02 (30 %, 50 %: 40 %).
+        _run("smc", "estimated", 0, 4e-4, 4e-3, 0.006, 0.02),
+        _run("smc", "estimated", 1, 6e-4, 12e-3, 0.010, 0.02),
+        # a failed run is left out, whatever its numbers
+        _run("smc", "estimated", 2, 1.0, 1e-3, 1.0, 0.01, status="left_road"),
+        # ii estimated: one run, and the ideal runs give zero error
+        _run("ii", "estimated", 0, 3e-4, 6e-3, 0.008, 0.016),
+        _run("smc", "ideal", 0, 0.0, 5e-3, 0.0, 0.02),
+        _run("ii", "ideal", 0, 0.0, 5e-3, 0.0, 0.02),
+    ]
+    return write_campaign(tmp_path_factory.mktemp("estimation"), runs, {"nominal": {}})
+
+
+def test_rows_are_means_over_ok_runs_of_the_errors_and_of_the_relative_errors(estimation_dir):
+    table = estimation_table(load_results(estimation_dir))
+    assert table.header == ("sensing", "controller", "ok runs", "RMS sideslip error [mrad]",
+                            "sideslip error / RMS sideslip [%]", "RMS e_dot error [m/s]",
+                            "e_dot error / RMS e_dot [%]")
+    rows = {row[:2]: row[2:] for row in table.rows}
+    assert rows[("estimated", "smc")] == ("2", "0.5", "7.5", "0.008", "40")
+    assert rows[("estimated", "ii")] == ("1", "0.3", "5", "0.008", "50")
+    assert rows[("ideal", "smc")] == rows[("ideal", "ii")] == ("1", "0", "0", "0", "0")
+    assert len(rows) == 4
+
+
+def test_report_has_the_section(estimation_dir):
+    build_report(estimation_dir)
+    report = (estimation_dir / "report.md").read_text(encoding="utf-8")
+    section = report[report.index("## State estimation"):report.index("## Figures")]
+    assert "| estimated | smc | 2 | 0.5 | 7.5 | 0.008 | 40 |" in section

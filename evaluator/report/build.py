@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from evaluator.report.claims import claims_markdown, is_paper_comparison, paper_claims
+from evaluator.report.estimation import estimation_markdown
 from evaluator.report.figures import FigureEntry, make_figures, parse_where
 from evaluator.report.results import CampaignResults, load_results
 from evaluator.report.summary import summarize, summary_latex, summary_markdown
@@ -20,8 +21,9 @@ def build_report(out_dir: Path, where: Sequence[str] = ()) -> None:
     Reads ``kpis.csv``, ``manifest.json`` and ``timeseries/``; writes ``summary.csv`` (one row
     per cell, :data:`evaluator.report.summary.SUMMARY_COLUMNS`), ``summary.md`` and
     ``summary.tex`` (the comparison tables; for a paper comparison ``summary.md`` also answers
-    the paper's claims), ``figures/*.png`` and ``*.pdf`` and ``report.md`` (tables, figures, the claims, and
-    the figures skipped for want of data). Each file is replaced atomically.
+    the paper's claims), ``figures/*.png`` and ``*.pdf`` and ``report.md`` (tables, the state
+    estimation's errors (:mod:`evaluator.report.estimation`), figures, the claims, and the figures
+    skipped for want of data). Each file is replaced atomically.
 
     Raises
     ------
@@ -66,6 +68,7 @@ def _report(results: CampaignResults, tables: str, figures: list[FigureEntry], c
         "- Files: kpis.csv (every run), summary.csv (every cell and KPI: mean, 95 % CI half-width, "
         "finite count, ratio to nominal), summary.md, summary.tex, figures/, timeseries/\n",
         tables,
+        estimation_markdown(results),
         "## Figures\n",
     ]
     if where:
