@@ -1,5 +1,6 @@
 """The sideslip Kalman filter against the exact linear model simulated with scipy."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -35,13 +36,13 @@ def zoh(vehicle, mu, vx, dt=DT):
     return exp[:4, :4], exp[:4, 4:]
 
 
-def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, bias_step_std=0.0):
+def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, scale_step_std=0.0):
     """A drive on the exact linear model: speed 10 -> 30 m/s over 20 s, curvature 0.01 sin(2 pi t/12),
     steer = feed-forward (7) + a PD on the true error + a 0.005 rad, 0.7 Hz excitation.
     Inputs are held over each step (the filter's assumption); ``disturbance_std`` draws w_a, w_r
-    per step from ``default_rng(seed)``, and ``bias_step_std`` [m/s^2] the steps of a random walk
-    added to w_a (the filter's persistent lateral acceleration a_b). Returns t, vx, rho, delta,
-    x (x[k] at the end of step k)."""
+    per step from ``default_rng(seed)``, and ``scale_step_std`` [-] the steps of random walks of
+    the relative errors of Cf and Cr (the filter's c_f, c_r). Returns t, vx, rho, delta, x
+    (x[k] at the end of step k)."""
     rng = np.random.default_rng(seed)
     n = round(duration / DT)
     t = DT * np.arange(1, n + 1)
@@ -51,14 +52,15 @@ def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, bia
     delta = np.empty(n)
     states = np.empty((n, 4))
     x = np.zeros(4)
-    bias = 0.0
+    scales = np.zeros(2)
     for k in range(n):
         feed_forward = (L + v.m * vx[k] ** 2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
         delta[k] = feed_forward - 0.04 * x[E] - 0.04 * x[E_DOT] + 0.005 * math.sin(2 * math.pi * 0.7 * t[k])
-        phi, gamma = zoh(vehicle, mu, vx[k])
+        truth = dataclasses.replace(v, Cf=v.Cf * (1.0 + scales[0]), Cr=v.Cr * (1.0 + scales[1]))
+        phi, gamma = zoh(truth, mu, vx[k])
         w = rng.standard_normal(2) * np.asarray(disturbance_std)
-        x = phi @ x + gamma @ np.array([delta[k], rho[k], w[0] + bias, w[1]])
-        bias += bias_step_std * rng.standard_normal()
+        x = phi @ x + gamma @ np.array([delta[k], rho[k], w[0], w[1]])
+        scales += scale_step_std * rng.standard_normal(2)
         states[k] = x
     return t, vx, rho, delta, states
 
@@ -96,6 +98,11 @@ def test_transition_is_the_exact_zero_order_hold(name, vx):
     expected_phi, expected_gamma = zoh(vehicle, mu, vx)
     np.testing.assert_allclose(phi, expected_phi, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(gamma, expected_gamma, rtol=1e-12, atol=1e-14 * np.abs(expected_gamma).max())
+    # With the stiffness errors c_f = 0.3, c_r = -0.2: the model with Cf 1.3 and Cr 0.8 times.
+    phi, gamma = kf.transition(vx, 0.3, -0.2)
+    expected_phi, expected_gamma = zoh(dataclasses.replace(vehicle, Cf=1.3 * vehicle.Cf, Cr=0.8 * vehicle.Cr), mu, vx)
+    np.testing.assert_allclose(phi, expected_phi, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(gamma, expected_gamma, rtol=1e-12, atol=1e-14 * np.abs(expected_gamma).max())
 
 
 @pytest.mark.parametrize("z", [(0.0, 0.0, 0.0, 0.0), (-0.1, -0.009, 0.27, -0.1), (-2.4, 0.5, 0.3, -1.7),
@@ -126,10 +133,12 @@ def test_tracks_exactly_without_noise_from_the_true_initial_state(drive):
 
 def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive):
     """Measurement noise only (the truth has no process noise). The filter's covariance assumes
-    more noise than the truth has, so its variances bound the actual mean squared errors (a
-    conservative Kalman filter); the RMS errors are asserted against those bounds and against
-    the numbers measured with seed 1 (beta 0.39 mrad, e_dot 0.0076 m/s; at most 0.44 mrad and
-    0.0086 m/s over seeds 0-5), with 25 % margin."""
+    more noise than the truth has, so with seed 1 its variances bound the actual mean squared
+    errors (RMS error over standard deviation 0.64-0.83; over seeds 0-5 at most 1.29, beta
+    with seed 5); the RMS errors are asserted against those bounds and against the numbers
+    measured with seed 1 (beta 0.22 mrad, e_dot 0.0066 m/s; at most 0.34 mrad and 0.0078 m/s
+    over seeds 0-5), with 25 % margin. The former filter (an additive lateral-acceleration
+    bias, white densities 0.03 and 0.1) gave 0.39 mrad and 0.0076 m/s."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     kf.reset(beta=0.02, yaw_rate=0.05, lateral_error_rate=0.3, lateral_error=0.2)
@@ -139,22 +148,23 @@ def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive)
     error_rms = rms(errors)
     bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
     assert np.all(error_rms <= bound)
-    assert error_rms[BETA] < 0.55e-3 and error_rms[E_DOT] < 0.011
+    assert error_rms[BETA] < 0.43e-3 and error_rms[E_DOT] < 0.0098
     assert error_rms[BETA] < 0.1 * np.sqrt(np.mean(drive[4][:, BETA] ** 2))  # 10 % of beta's own RMS
-    # From a 20 mrad prior error: within 3.5 mrad of the truth after 0.2 s (2.4 measured), and
-    # within 3 of the filter's standard deviations throughout.
-    assert np.abs(errors[20:, BETA]).max() < 3.5e-3
+    # From a 20 mrad prior error: within 2.3 mrad of the truth after 0.2 s (0.77 measured, 1.83
+    # at most over seeds 0-5), and within 3 of the filter's standard deviations throughout.
+    assert np.abs(errors[20:, BETA]).max() < 2.3e-3
     assert np.all(np.abs(errors[:, BETA]) < 3 * np.sqrt(variances[:, BETA]))
 
 
 def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise():
     """Truth driven by the filter's own process noise, measurements with its measurement noise:
     the mean squared errors equal the mean variances the filter reports (ratio 1 within the
-    sampling spread of 2800 correlated samples; measured 0.79-1.19 over six seeds)."""
+    sampling spread of 2800 correlated samples and the extended filter's linearisation in the
+    stiffness errors; measured 0.68-1.33 over seeds 0 and 2-5, 2.19 for beta with seed 1)."""
     params = KalmanParams()
     disturbance_std = (params.lateral_accel_density / math.sqrt(DT), params.yaw_accel_density / math.sqrt(DT))
     data = simulate(SEDAN, 1.0, disturbance_std=disturbance_std, seed=3,
-                    bias_step_std=params.accel_bias_density * math.sqrt(DT))
+                    scale_step_std=params.stiffness_scale_density * math.sqrt(DT))
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     estimates, variances = run_filter(kf, data, (params.yaw_rate_std, params.lateral_error_std,
                                                  params.heading_error_std))
@@ -162,13 +172,14 @@ def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise():
     assert np.all((0.7 < ratio) & (ratio < 1.4)), ratio
 
 
-@pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 3.4e-3), ({"Cf": 1.4}, 2.9e-3),
-                                                 ({"m": 1.2}, 2.4e-3)])
+@pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 0.29e-3), ({"Cf": 1.4}, 0.35e-3),
+                                                 ({"m": 1.2}, 1.0e-3)])
 def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
     """The paper's robustness case: the filter's model has a 40 % stiffness or 20 % mass error.
-    Bounds: the largest RMS beta error over seeds 0-3 (2.7, 2.3, 1.9 mrad with the 5-state
-    filter; the 4-state one gave 2.0, 3.1, 2.6) plus 25 %; all stay below 40 % of beta's own
-    RMS (10 mrad on this drive)."""
+    Bounds: the largest RMS beta error over seeds 0-3 (0.23, 0.28, 0.80 mrad: the stiffness
+    errors c_f, c_r take up a wrong Cf; the filter with an additive bias gave 2.7, 2.3, 1.9
+    and the 4-state one 2.0, 3.1, 2.6) plus 25 %; all stay below 40 % of beta's own RMS (10
+    mrad on this drive)."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(with_model_error(SEDAN, error), 1.0, params, DT)
     estimates, _ = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std, params.heading_error_std))
@@ -180,7 +191,8 @@ def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
 def test_without_heading_error_beta_is_still_observable(drive):
     """Yaw rate and lateral error only (the paper's sensors): beta is seen through the tyre
     model; from a wrong prior the estimate still converges, within the filter's own bound
-    (0.37 mrad measured with seed 1, 0.39 with the heading error: see the module docstring)."""
+    (0.19 mrad measured with seed 1, at most 0.24 over seeds 0-5, plus 25 %; 0.22 with the
+    heading error: see the module docstring)."""
     params = KalmanParams()
     kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
     kf.reset(beta=0.02)
@@ -188,7 +200,7 @@ def test_without_heading_error_beta_is_still_observable(drive):
                                       heading=False)
     error_rms = rms(estimates - drive[4])
     assert np.all(error_rms <= np.sqrt(np.mean(variances[SETTLED:], axis=0)))
-    assert error_rms[BETA] < 0.5e-3
+    assert error_rms[BETA] < 0.3e-3
 
 
 def test_step_returns_the_estimate_and_its_spread():
@@ -214,7 +226,8 @@ def test_below_min_speed_the_model_is_evaluated_at_min_speed():
 
 
 @pytest.mark.parametrize("field", ["yaw_rate_std", "lateral_error_std", "heading_error_std",
-                                   "lateral_accel_density", "yaw_accel_density", "min_speed"])
+                                   "lateral_accel_density", "yaw_accel_density", "stiffness_scale_density",
+                                   "min_speed"])
 def test_params_are_validated(field):
     with pytest.raises(ConfigError, match=field):
         KalmanParams(**{field: -1.0})
@@ -227,3 +240,25 @@ def test_filter_arguments_are_validated():
         SideslipKalmanFilter(SEDAN, 0.0, KalmanParams(), DT)
     with pytest.raises(ConfigError, match="dt"):
         SideslipKalmanFilter(SEDAN, 1.0, KalmanParams(), 0.0)
+
+
+@pytest.mark.parametrize("vx", [10.0, 20.0, 30.0])
+def test_steady_state_covariance_is_the_riccati_solution(vx):
+    """Zero inputs and measurements on a straight at constant speed: the estimate stays zero,
+    so the axle forces are zero, the stiffness errors do not couple, and the design-model
+    block of the covariance converges to the steady state of the discrete Riccati equation
+    (scipy.linalg.solve_discrete_are, an independent solver) for Phi, the process noise and
+    the three measurements. Its e_dot standard deviation is what the filter expects of its
+    e_dot error with its noise model (README, "Estimation")."""
+    params = KalmanParams()
+    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
+    for _ in range(20000):
+        kf.step(vx, 0.0, 0.0, 0.0, 0.0, 0.0)
+    phi, gamma = (np.array(matrix) for matrix in kf.transition(vx))
+    G = gamma[:, 2:]
+    Q = G @ np.diag([params.lateral_accel_density**2 / DT, params.yaw_accel_density**2 / DT]) @ G.T
+    H = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 1.0 / vx, 0.0]])
+    noise = np.diag([params.yaw_rate_std**2, params.lateral_error_std**2, params.heading_error_std**2])
+    prior = scipy.linalg.solve_discrete_are(phi.T, H.T, Q, noise)
+    posterior = prior - prior @ H.T @ np.linalg.solve(H @ prior @ H.T + noise, H @ prior)
+    np.testing.assert_allclose(np.array(kf.covariance)[:4, :4], posterior, rtol=1e-6, atol=1e-14)

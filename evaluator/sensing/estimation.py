@@ -15,18 +15,26 @@ Process noise: an unmodelled lateral acceleration ``w_a`` [m/s^2] (it enters ``b
 this is where a wrong cornering stiffness or mass shows up. Each is white noise of the given
 density, held over a step, so the per-step variance is ``density^2 / dt``.
 
-Unmodelled lateral acceleration that persists: a fifth state ``a_b`` [m/s^2], entering like
-``w_a`` (``beta_dot += a_b/Vx``, ``e_ddot += a_b``) and driven by a random walk. On the
-nonlinear plant the linear tyres of the design model over-estimate the lateral force in a
-steady turn (by 0.14 m/s^2 at 3.6 m/s^2 on paper_circuit's long turn); without ``a_b`` the
-filter balanced that residual with a steady lateral-error innovation, i.e. a steady e_dot
-error of +0.009 m/s in left turns. The path's heading rate is ``Vx rho``, so ``rho`` must be
-the derivative of the path's heading along s: the reference path's curvature is not (the
-Savitzky-Golay derivative against its value, up to 4.7e-4 1/m apart where the curvature
-changes on paper_circuit, 0.2 m/s^2 of e_ddot at 20 m/s), so the loop feeds the filter the
-path's ``heading_rate`` (:class:`evaluator.road.reference_path.PolylinePath`). On
-paper_circuit (smc, estimated sensing, seed 0) that took the RMS e_dot error from 62 % to 49 %
-of e_dot's RMS (README, "Estimation").
+Axle stiffnesses that the design model gets wrong: two more states, the relative errors
+``c_f``, ``c_r`` of the front and rear axle stiffnesses (the filter's are ``(1 + c_f) mu Cf``
+and ``(1 + c_r) mu Cr``), each a random walk, so the filter is an extended Kalman filter (the
+forces are products of a stiffness and a slip). On the nonlinear plant the design model's
+linear tyres over-estimate the axle forces in a turn (Magic Formula: by 0.13 m/s^2 at 3.6
+m/s^2 in paper_circuit's long turn, 2-4 %, and the residual is 0.091 m/s^2 RMS of the 0.094
+m/s^2 the design model misses there); a model error of the controller (Cf wrong by 40 %)
+looks the same. A residual proportional to the force follows every change of the lateral
+force at once, which an additive bias (the former fifth state ``a_b``, a random walk) can
+only follow at its random walk's pace: with ``a_b`` the filter needed white densities 10 times
+higher, and its e_dot error was 48 % of e_dot's RMS nominally and 71-92 % with Cf wrong by
+40 % (36-37 % with ``c_f``, ``c_r``; see :class:`KalmanParams`). Two scales, not one: with a
+common scale a wrong front stiffness alone drives it off (e_dot error 4.3 times e_dot's RMS
+at Cf -40 %). The path's heading rate is ``Vx rho``, so ``rho`` must be the derivative of the
+path's heading along s: the reference path's curvature is not (the Savitzky-Golay derivative
+against its value, up to 4.7e-4 1/m apart where the curvature changes on paper_circuit, 0.2
+m/s^2 of e_ddot at 20 m/s), so the loop feeds the filter the path's ``heading_rate``
+(:class:`evaluator.road.reference_path.PolylinePath`). On paper_circuit (smc, estimated
+sensing, seed 0) the heading rate took the RMS e_dot error from 62 % to 48 % of e_dot's RMS
+and the stiffness states to 38 % (ii: 64 %, 50 %, 42 %); README, "Estimation".
 
 Measurements: yaw rate ``r``, lateral error ``e`` and, when given, the heading error ``psi_e``
 through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
@@ -34,9 +42,9 @@ through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
 tyre model only (``e_ddot`` depends on ``beta`` through ``a11``); with it, ``beta`` is also tied
 to ``e_dot`` by kinematics. At the default noise levels that adds little, because ``e_dot``
 itself comes mostly from the 2 cm lateral-error measurement: on the drive of
-``tests/test_estimation.py`` the RMS sideslip error is 0.39 mrad with and 0.37 mrad without the
-heading error (exact model); with the heading error 2.7 mrad with Cf -40 % and 2.3 mrad with
-Cf +40 %.
+``tests/test_estimation.py`` the RMS sideslip error is 0.22 mrad with and 0.19 mrad without the
+heading error (exact model, seed 1); with the heading error 0.23 mrad with Cf -40 % and 0.28
+mrad with Cf +40 % (2.7 and 2.3 mrad with the former additive bias).
 
 Discretisation: exact zero-order hold at the current speed, every step. The dynamics of
 ``(beta, r)`` are the 2x2 matrix ``M``; ``e_dot`` and ``e`` are its first and second integrals,
@@ -78,37 +86,36 @@ class KalmanParams:
     lateral_accel_density : density of the white lateral acceleration ``w_a``
         [m s^-2 Hz^-1/2] (0.3 m/s^2 per sample at 100 Hz with the default 0.03).
     yaw_accel_density : density of the white yaw acceleration ``w_r`` [rad s^-2 Hz^-1/2].
-    accel_bias_density : density of the random walk of the persistent lateral acceleration
-        ``a_b`` [m s^-2 s^-1/2] (a step of 0.01 m/s^2 per sample at 100 Hz with the default 0.1).
+    stiffness_scale_density : density of the random walk of each relative axle-stiffness error
+        ``c_f``, ``c_r`` [s^-1/2] (0.1 % per sample at 100 Hz with the default 0.01).
     initial_beta_std, initial_yaw_rate_std, initial_lateral_error_rate_std,
-    initial_lateral_error_std, initial_accel_bias_std : standard deviations of the prior
-        [rad, rad/s, m/s, m, m/s^2].
+    initial_lateral_error_std, initial_stiffness_scale_std : standard deviations of the prior
+        [rad, rad/s, m/s, m, -].
     min_speed : speed at which the model is evaluated below it [m/s].
 
     Notes
     -----
-    The three process densities were chosen on paper_circuit (smc, the nonlinear plant, the
-    sensors' default noise and 20 ms delay, the filter replayed on the logged truth): the RMS
-    e_dot error against the truth at the measurement time, as a share of e_dot's own RMS, is
-    0.46 with the defaults on a path whose curvature is d(heading)/ds (0.62 on the shipped
-    path, see above; 1.06 with the former 4-state filter and densities 0.3 and 0.1),
-    0.88 and 0.74 with the filter's Cf wrong by -40 % and +40 % (1.59 and 2.20 before), the
-    sideslip error 0.43, 0.95 and 0.89 mrad (0.83, 1.0, 1.9 before); lower ``w_a`` and ``w_r``
-    densities trust the model more and lost robustness to a wrong Cf (ratio 5.0 at Cf +40 %
-    with 0.03, 0.01 and 0.03), higher ones let the 2 cm lateral-error noise through.
+    The densities were chosen on paper_circuit (smc, the nonlinear plant, the sensors' default
+    noise and 20 ms delay, the filter replayed on the logged truth with the path's heading
+    rate; RMS e_dot error as a share of e_dot's RMS, nominal / Cf -40 % / Cf +40 % / m +40 % in
+    the filter's model): 0.36 / 0.36 / 0.37 / 0.66 with the defaults (sideslip error 0.28 /
+    0.27 / 0.27 / 1.1 mrad), 0.41 / 0.42 / 0.42 / 0.57 with 0.01 for ``w_a`` and ``w_r``; the
+    former filter with an additive lateral-acceleration bias (densities 0.03, 0.1, bias 0.1)
+    gave 0.48 / 0.92 / 0.71 / 1.06 (0.45 / 0.84 / 0.94 / 0.89 mrad), and a single stiffness
+    scale for both axles diverges when only Cf is wrong (4.3 at Cf -40 %).
     """
 
     yaw_rate_std: float = 0.005
     lateral_error_std: float = 0.02
     heading_error_std: float = 0.005
-    lateral_accel_density: float = 0.03
-    yaw_accel_density: float = 0.1
-    accel_bias_density: float = 0.1
+    lateral_accel_density: float = 0.003
+    yaw_accel_density: float = 0.003
+    stiffness_scale_density: float = 0.01
     initial_beta_std: float = 0.02
     initial_yaw_rate_std: float = 0.05
     initial_lateral_error_rate_std: float = 0.5
     initial_lateral_error_std: float = 0.5
-    initial_accel_bias_std: float = 1.0
+    initial_stiffness_scale_std: float = 0.3
     min_speed: float = 1.0
 
     def __post_init__(self) -> None:
@@ -163,29 +170,33 @@ def _phi_down(z00: float, z01: float, z10: float, z11: float, phi: tuple[float, 
 
 
 # Indices of the filter's constant vector (:meth:`SideslipKalmanFilter.constants`).
-(K_SLIP_DAMPING, K_STIFFNESS_MOMENT, K_YAW_DAMPING, K_ACCEL_PER_STEER, K_YAW_ACCEL_PER_STEER, K_ACCEL_VAR,
- K_YAW_ACCEL_VAR, K_M, K_IZ, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR, K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR,
- K_BIAS_VAR) = range(15)
-CONSTANTS_SIZE = 15
-ACCEL_BIAS = 4
-"""Index of the persistent lateral acceleration ``a_b`` [m/s^2] in the filter state."""
-STATE_SIZE = 5
-"""Filter states: the design model's BETA, R, E_DOT, E, then ACCEL_BIAS."""
+(K_CF_M, K_CR_M, K_CF_IZ, K_CR_IZ, K_LF, K_LR, K_ACCEL_VAR, K_YAW_ACCEL_VAR, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR,
+ K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR, K_SCALE_VAR) = range(14)
+CONSTANTS_SIZE = 14
+FRONT_SCALE, REAR_SCALE = 4, 5
+"""Indices of the relative errors ``c_f``, ``c_r`` of the axle stiffnesses in the filter state."""
+STATE_SIZE = 6
+"""Filter states: the design model's BETA, R, E_DOT, E, then FRONT_SCALE and REAR_SCALE."""
 COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
 """The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
 
 
 @njit(cache=True)
-def transition(k: np.ndarray, vx: float):
+def transition(k: np.ndarray, vx: float, front_scale: float = 0.0, rear_scale: float = 0.0):
     """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s] for the
-    constants ``k``. ``Phi`` is 4x4; ``Gamma`` is 4x4 with the columns ``delta`` [rad], ``rho``
-    [1/m], ``w_a`` [m/s^2] and ``w_r`` [rad/s^2], each held over the step (row-major tuples)."""
+    constants ``k``, with the axle stiffnesses ``(1 + front_scale) mu Cf`` and ``(1 +
+    rear_scale) mu Cr``. ``Phi`` is 4x4; ``Gamma`` is 4x4 with the columns ``delta`` [rad],
+    ``rho`` [1/m], ``w_a`` [m/s^2] and ``w_r`` [rad/s^2], each held over the step (row-major
+    tuples)."""
     dt = k[K_DT]
     inv_vx = 1.0 / vx
-    a11 = -k[K_SLIP_DAMPING] * inv_vx
-    a12 = -1.0 - k[K_STIFFNESS_MOMENT] / k[K_M] * inv_vx**2
-    a21 = -k[K_STIFFNESS_MOMENT] / k[K_IZ]
-    a22 = -k[K_YAW_DAMPING] * inv_vx
+    lf, lr = k[K_LF], k[K_LR]
+    cf_m, cr_m = (1.0 + front_scale) * k[K_CF_M], (1.0 + rear_scale) * k[K_CR_M]
+    cf_iz, cr_iz = (1.0 + front_scale) * k[K_CF_IZ], (1.0 + rear_scale) * k[K_CR_IZ]
+    a11 = -(cf_m + cr_m) * inv_vx  # Tagne (1)
+    a12 = -1.0 - (lf * cf_m - lr * cr_m) * inv_vx**2
+    a21 = -(lf * cf_iz - lr * cr_iz)
+    a22 = -(lf * lf * cf_iz + lr * lr * cr_iz) * inv_vx
     c0, c1 = vx * a11, vx * (a12 + 1.0)  # e_ddot = c0 beta + c1 r + ..., Tagne (3)
     f0, f1, f2, f3 = phi_functions(a11 * dt, a12 * dt, a21 * dt, a22 * dt)
     # Psi_k = dt^k phi_k(M dt), the k-fold integrals of exp(M t) over the step; e_dot and
@@ -202,7 +213,7 @@ def transition(k: np.ndarray, vx: float):
     # acts as both, with mu Cf/m and mu Lf Cf/Iz per rad.
     accel = (p1[0] * inv_vx, p1[2] * inv_vx, cp2[0] * inv_vx + dt, cp3[0] * inv_vx + 0.5 * dt * dt)
     yaw = (p1[1], p1[3], cp2[1], cp3[1])
-    ka, kr = k[K_ACCEL_PER_STEER], k[K_YAW_ACCEL_PER_STEER]
+    ka, kr = cf_m, lf * cf_iz
     steer = (ka * accel[0] + kr * yaw[0], ka * accel[1] + kr * yaw[1],
              ka * accel[2] + kr * yaw[2], ka * accel[3] + kr * yaw[3])
     curvature = (0.0, 0.0, -vx * vx * dt, -0.5 * vx * vx * dt * dt)
@@ -213,25 +224,32 @@ def transition(k: np.ndarray, vx: float):
 
 @njit(cache=True)
 def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float) -> None:
-    """Time update in place: ``x = F x + Gamma u``, ``P = F P F^T + Gamma_w Q Gamma_w^T`` plus
-    the random-walk step ``K_BIAS_VAR`` of ``a_b``. ``F`` is ``Phi`` with the bias held over
-    the step, so its bias column is the held lateral acceleration's column of ``Gamma``."""
-    phi, gamma = transition(k, vx)
+    """Time update in place (an extended Kalman filter): ``x = Phi x + Gamma u`` at the
+    stiffnesses of the current ``c_f``, ``c_r``, which are held; ``P = F P F^T + Gamma_w Q
+    Gamma_w^T`` plus the random-walk steps ``K_SCALE_VAR`` of ``c_f`` and ``c_r``. ``F`` is
+    ``Phi`` with the columns of ``c_f`` and ``c_r``: the axle forces of the design model at the
+    estimate [per unit of c], held over the step, through the ``w_a`` and ``w_r`` columns."""
+    phi, gamma = transition(k, vx, x[FRONT_SCALE], x[REAR_SCALE])
     n = STATE_SIZE
+    lf, lr = k[K_LF], k[K_LR]
+    front_slip = delta - x[BETA] - lf * x[R] / vx  # Tagne (1): alpha_f, alpha_r
+    rear_slip = -x[BETA] + lr * x[R] / vx
+    accel_f, accel_r = k[K_CF_M] * front_slip, k[K_CR_M] * rear_slip  # d(lateral acceleration)/dc
+    yaw_f, yaw_r = lf * k[K_CF_IZ] * front_slip, -lr * k[K_CR_IZ] * rear_slip  # d(yaw acceleration)/dc
     F = np.zeros((n, n))
     for i in range(4):
         for j in range(4):
             F[i, j] = phi[i][j]
-        F[i, ACCEL_BIAS] = gamma[i][2]
-    F[ACCEL_BIAS, ACCEL_BIAS] = 1.0
-    old = x.copy()
-    for i in range(n):
-        value = 0.0
-        for j in range(n):
-            value += F[i, j] * old[j]
-        x[i] = value
+        F[i, FRONT_SCALE] = gamma[i][2] * accel_f + gamma[i][3] * yaw_f
+        F[i, REAR_SCALE] = gamma[i][2] * accel_r + gamma[i][3] * yaw_r
+    F[FRONT_SCALE, FRONT_SCALE] = 1.0
+    F[REAR_SCALE, REAR_SCALE] = 1.0
+    old = x[:4].copy()
     for i in range(4):
-        x[i] += gamma[i][0] * delta + gamma[i][1] * rho
+        value = gamma[i][0] * delta + gamma[i][1] * rho
+        for j in range(4):
+            value += phi[i][j] * old[j]
+        x[i] = value
     T = np.zeros((n, n))  # F P
     for i in range(n):
         for j in range(n):
@@ -249,11 +267,12 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
                 value += qa * gamma[i][2] * gamma[j][2] + qr * gamma[i][3] * gamma[j][3]
             P[i * n + j] = value
             P[j * n + i] = value
-    P[ACCEL_BIAS * n + ACCEL_BIAS] += k[K_BIAS_VAR]
+    P[FRONT_SCALE * n + FRONT_SCALE] += k[K_SCALE_VAR]
+    P[REAR_SCALE * n + REAR_SCALE] += k[K_SCALE_VAR]
 
 
 @njit(cache=True)
-def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float], measured: float,
+def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float], measured: float,
             variance: float) -> None:
     """Scalar measurement update in place with the row ``h`` [STATE_SIZE]."""
     n = STATE_SIZE
@@ -288,11 +307,11 @@ def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: 
     vx = max(vx, k[K_MIN_SPEED])
     if started:
         predict(k, x, P, vx, delta, rho)
-    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
-    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
+    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
+    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
     if use_heading:
         # psi_e = e_dot/vx - beta (small angles).
-        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
+        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
 
 
 class SideslipKalmanFilter:
@@ -317,18 +336,16 @@ class SideslipKalmanFilter:
         self.vehicle, self.mu, self.params, self.dt = vehicle, mu, params, dt
         v = vehicle
         k = np.empty(CONSTANTS_SIZE)
-        k[K_SLIP_DAMPING] = mu * (v.Cf + v.Cr) / v.m  # -a11 Vx
-        k[K_STIFFNESS_MOMENT] = mu * (v.Lf * v.Cf - v.Lr * v.Cr)  # -a21 Iz
-        k[K_YAW_DAMPING] = mu * (v.Lf**2 * v.Cf + v.Lr**2 * v.Cr) / v.Iz  # -a22 Vx
-        k[K_ACCEL_PER_STEER] = mu * v.Cf / v.m  # lateral acceleration per rad of delta
-        k[K_YAW_ACCEL_PER_STEER] = mu * v.Lf * v.Cf / v.Iz  # yaw acceleration per rad of delta
+        k[K_CF_M], k[K_CR_M] = mu * v.Cf / v.m, mu * v.Cr / v.m  # lateral acceleration per rad of slip
+        k[K_CF_IZ], k[K_CR_IZ] = mu * v.Cf / v.Iz, mu * v.Cr / v.Iz  # per metre of lever arm: yaw acceleration
+        k[K_LF], k[K_LR] = v.Lf, v.Lr
         k[K_ACCEL_VAR] = params.lateral_accel_density**2 / dt
         k[K_YAW_ACCEL_VAR] = params.yaw_accel_density**2 / dt
-        k[K_M], k[K_IZ], k[K_DT], k[K_MIN_SPEED] = v.m, v.Iz, dt, params.min_speed
+        k[K_DT], k[K_MIN_SPEED] = dt, params.min_speed
         k[K_YAW_RATE_VAR] = params.yaw_rate_std**2
         k[K_LATERAL_ERROR_VAR] = params.lateral_error_std**2
         k[K_HEADING_ERROR_VAR] = params.heading_error_std**2
-        k[K_BIAS_VAR] = params.accel_bias_density**2 * dt
+        k[K_SCALE_VAR] = params.stiffness_scale_density**2 * dt
         self.constants = k
         self.x = np.zeros(STATE_SIZE)
         self.P = np.zeros(COVARIANCE_SIZE)
@@ -336,29 +353,30 @@ class SideslipKalmanFilter:
         self.reset()
 
     def reset(self, beta: float = 0.0, yaw_rate: float = 0.0, lateral_error_rate: float = 0.0,
-              lateral_error: float = 0.0, accel_bias: float = 0.0) -> None:
-        """Set the prior to the given state [rad, rad/s, m/s, m, m/s^2] with the params' spread."""
+              lateral_error: float = 0.0, front_scale: float = 0.0, rear_scale: float = 0.0) -> None:
+        """Set the prior to the given state [rad, rad/s, m/s, m, -, -] with the params' spread."""
         p = self.params
-        self.x[:] = (beta, yaw_rate, lateral_error_rate, lateral_error, accel_bias)
+        self.x[:] = (beta, yaw_rate, lateral_error_rate, lateral_error, front_scale, rear_scale)
         spread = np.array([p.initial_beta_std, p.initial_yaw_rate_std, p.initial_lateral_error_rate_std,
-                           p.initial_lateral_error_std, p.initial_accel_bias_std])
+                           p.initial_lateral_error_std, p.initial_stiffness_scale_std, p.initial_stiffness_scale_std])
         self.P[:] = np.diag(spread**2).ravel()
         self.started[0] = False
 
     @property
     def state(self) -> tuple[float, float, float, float]:
         """Current estimate ``(beta, r, e_dot, e)``."""
-        return tuple(self.x[:ACCEL_BIAS].tolist())
+        return tuple(self.x[:FRONT_SCALE].tolist())
 
     @property
-    def accel_bias(self) -> float:
-        """Current estimate of the persistent lateral acceleration ``a_b`` [m/s^2]."""
-        return float(self.x[ACCEL_BIAS])
+    def stiffness_scales(self) -> tuple[float, float]:
+        """Current estimates of the relative axle-stiffness errors ``(c_f, c_r)`` [-]: the
+        filter's axle stiffnesses are ``(1 + c_f) mu Cf`` and ``(1 + c_r) mu Cr``."""
+        return float(self.x[FRONT_SCALE]), float(self.x[REAR_SCALE])
 
     @property
     def covariance(self) -> tuple[tuple[float, ...], ...]:
         """Current error covariance, STATE_SIZE x STATE_SIZE in the state order
-        ``BETA, R, E_DOT, E, ACCEL_BIAS``."""
+        ``BETA, R, E_DOT, E, FRONT_SCALE, REAR_SCALE``."""
         return tuple(tuple(row) for row in self.P.reshape(STATE_SIZE, STATE_SIZE).tolist())
 
     def step(self, vx: float, delta: float, rho: float, yaw_rate_meas: float,
@@ -385,7 +403,8 @@ class SideslipKalmanFilter:
         return StateEstimate(float(x[BETA]), float(x[R]), float(x[E_DOT]), float(x[E]),
                              math.sqrt(P[BETA * n + BETA]), math.sqrt(P[E_DOT * n + E_DOT]))
 
-    def transition(self, vx: float) -> tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]:
-        """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s]
-        (:func:`transition`)."""
-        return transition(self.constants, float(vx))
+    def transition(self, vx: float, front_scale: float = 0.0,
+                   rear_scale: float = 0.0) -> tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]:
+        """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s] with the
+        relative stiffness errors ``front_scale``, ``rear_scale`` (:func:`transition`)."""
+        return transition(self.constants, float(vx), float(front_scale), float(rear_scale))
