@@ -197,3 +197,8 @@ def test_envelope_bracket_is_confirmed_by_plain_runs_with_the_same_run_ids(tmp_p
     assert "0 run now, 12 already done" in capsys.readouterr().err
     again = pd.read_csv(out / "envelope.csv")
     assert again[again["controller"] == "smc"].reset_index(drop=True).equals(table)
+    # a damaged manifest is rebuilt from the records, the bisection's included
+    (out / "manifest.json").write_text("{")
+    assert main(["envelope", str(file), "--out", str(out)]) == 1
+    assert "0 run now, 12 already done" in capsys.readouterr().err
+    assert json.loads((out / "manifest.json").read_text())["manifest_rebuilt"] is not None

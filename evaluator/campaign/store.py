@@ -227,14 +227,15 @@ class ResultStore:
 
     def _check_records_belong(self, out: Path) -> None:
         """A folder without a readable manifest is taken as this campaign's only when it has
-        records and every one is a run of this campaign."""
+        records and every one is a run of this campaign, or its copy of the campaign file is
+        this file (an envelope's records beyond its scan, runs of an edited scenario)."""
         runs = out / RUNS_DIR
         recorded = {p.stem for p in runs.iterdir() if p.suffix == ".json"} if runs.is_dir() else set()
         ours = {spec.run_id for spec in self.specs}
         if not recorded:
             raise ConfigError(f"{out}: is not empty and holds neither a readable {MANIFEST_FILE} nor run records; "
                               f"choose another --out")
-        if not recorded <= ours:
+        if not recorded <= ours and not self._same_file_other_inputs():
             raise ConfigError(f"{out}: its {MANIFEST_FILE} is missing or damaged and it holds records of runs that "
                               f"are not in this campaign ({len(recorded - ours)} of {len(recorded)}); choose another "
                               f"--out")

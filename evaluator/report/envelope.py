@@ -74,7 +74,7 @@ def boundary_figure(rows: pd.DataFrame, search: Search, scenario: str, figures_d
             panel.plot([], [], color=colors[index], linewidth=3, label=label)
         panel.legend(fontsize="small")
     panel.set_xticks(range(len(controllers)), controllers)
-    panel.set_xlim(-0.6, len(controllers) - 0.4)
+    panel.set_xlim(-0.6, len(controllers) - 0.1)   # room for the last bracket's values
     panel.set_ylim(search.low, search.high)
     panel.set_ylabel(_axis_label(search))
     panel.set_title(f"{scenario}: boundary per controller (o passes, x fails)", fontsize="medium")
