@@ -1,4 +1,4 @@
-# Operating envelopes: `evaluate envelope campaigns/envelopes.yaml` (183 runs, 74-107 s on 2 busy cores).
+# Operating envelopes: `evaluate envelope campaigns/envelopes.yaml` (183 runs, 56-107 s on 2 busy cores).
 # Each controller's friction limit on highway_curves at 15, 22 and 30 m/s: the lowest uniform
 # road friction (known to the controller) at which the run ends ok with |lateral error| at most
 # 0.5 m, to 0.01, by a coarse scan of 6 values from 0.02 to 1.0 and bisection. The speed is
