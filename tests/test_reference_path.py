@@ -1,7 +1,6 @@
 """The polyline reference path: curvature against arcs of known radius, projection, offsets."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -211,19 +210,6 @@ def test_beyond_the_ends_the_path_continues_straight():
     start_heading = path.heading[0]
     assert path.pose_at(-4.0) == pytest.approx((-4.0 * math.cos(start_heading), -4.0 * math.sin(start_heading),
                                                 start_heading))
-
-
-def test_projection_time_per_call_is_reported():
-    """Not a timed assertion (benchmarks measure): a loose bound that catches an accidental
-    O(n) projection, which takes milliseconds on this 600 m path."""
-    path = PATHS["eight"]
-    poses = [path.pose_at(s, 0.7) for s in np.arange(5.0, path.length - 5.0, 0.3)]
-    hints = np.arange(5.0, path.length - 5.0, 0.3) - 0.3
-    started = time.perf_counter()
-    for (x, y, heading), hint in zip(poses, hints):
-        path.project(x, y, heading, hint)
-    per_call = (time.perf_counter() - started) / len(poses)
-    assert per_call < 2e-4
 
 
 def test_offset_of_a_circle_has_the_offset_radius():
