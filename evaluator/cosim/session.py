@@ -138,8 +138,7 @@ class SumoSession:
         self._cg_to_front = vehicle.cg_to_front_bumper
         self._ego_min_gap = sumo.vehicletype.getMinGap(EGO_TYPE)
         self._ego_size = (vehicle.length, vehicle.width)
-        sumo.vehicle.subscribeContext(EGO_ID, sumo.CMD_GET_VEHICLE_VARIABLE, BODY_RANGE,
-                                      [sumo.VAR_POSITION, sumo.VAR_ANGLE, sumo.VAR_LENGTH, sumo.VAR_WIDTH])
+        sumo.vehicle.subscribeContext(EGO_ID, sumo.CMD_GET_VEHICLE_VARIABLE, BODY_RANGE, [sumo.VAR_POSITION])
 
     def place_ego(self, x: float, y: float, yaw: float) -> None:
         """Move the ego so that its centre of gravity is at (x, y) [m] with yaw [rad]."""
@@ -237,23 +236,24 @@ class SumoSession:
             collision_with=partners[0] if partners else "")
 
     def _near_bodies(self, ego: Body, nearby: dict, leader_id: str) -> tuple[list[str], Body | None]:
-        """The vehicles of ``nearby`` (the context subscription's results: those within
-        BODY_RANGE) whose bodies overlap the ego's, sorted, and the body of ``leader_id`` if it is
-        among them. A vehicle's centre lies within half its length of its front bumper, so one
-        whose front bumper is farther from the ego's centre than the two half diagonals and its
-        half length (plus 1 m against rounding) cannot overlap, and its body is not built."""
-        position, angle, length, width = (self._sumo.VAR_POSITION, self._sumo.VAR_ANGLE, self._sumo.VAR_LENGTH,
-                                          self._sumo.VAR_WIDTH)
+        """The vehicles of ``nearby`` (the context subscription's results: the positions of
+        those within BODY_RANGE) whose bodies overlap the ego's, sorted, and the body of
+        ``leader_id`` if it is among them. A vehicle's centre lies within half its length of its
+        front bumper, so one whose front bumper is farther from the ego's centre than the two
+        half diagonals and its half length (plus 1 m against rounding) cannot overlap, and its
+        body (its angle) is not asked for. The subscription holds only positions: SUMO's
+        results cost about 0.3 us per vehicle and variable to read, a getter 0.2 us."""
+        vehicle, position = self._sumo.vehicle, self._sumo.VAR_POSITION
         ego_reach = 0.5 * math.hypot(ego.length, ego.width) + 1.0
         overlapping, leader_body = [], None
         for name, values in nearby.items():
             if name == EGO_ID:
                 continue
-            (x, y), other_length, other_width = values[position], values[length], values[width]
+            (x, y), other_length, other_width = values[position], vehicle.getLength(name), vehicle.getWidth(name)
             reach = ego_reach + 0.5 * (math.hypot(other_length, other_width) + other_length)
             close = (x - ego.x) ** 2 + (y - ego.y) ** 2 < reach * reach
             if close or name == leader_id:
-                body = body_from_front(x, y, sumo_angle_to_yaw(values[angle]), other_length, other_width)
+                body = body_from_front(x, y, sumo_angle_to_yaw(vehicle.getAngle(name)), other_length, other_width)
                 if name == leader_id:
                     leader_body = body
                 if close and overlap(ego, body):
