@@ -4,7 +4,11 @@
 docs/API.md); it is imported on first use, so ``import evaluator`` stays cheap.
 """
 
+from evaluator.jit_cache import guard_package_caches
+
 __version__ = "0.1.0"
+
+guard_package_caches()  # before any numba-cached function can be loaded (evaluator.jit_cache)
 
 _API = ("simulate", "load_results")
 

@@ -18,9 +18,9 @@ from Python. The log is a preallocated float array with the columns of
 :data:`evaluator.trajectory.BASE_COLUMNS` then the controller's diagnostics; row ``j`` is
 control step ``j``.
 
-numba's on-disk cache (``cache=True``) is keyed by each function's own source file, so after
-editing a law in another module, delete the ``__pycache__/*.nbi`` files of this module (and
-of :mod:`controllers.compiled`), or the cached loop keeps the old law.
+numba's on-disk cache (``cache=True``) is keyed by each function's own source file only;
+:mod:`evaluator.jit_cache` clears all the package's numba caches at import when any source
+file changed, so editing a law in another module never leaves this loop with the old law.
 """
 
 from __future__ import annotations
