@@ -2,6 +2,9 @@
 
 import dataclasses
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -118,6 +121,18 @@ def test_phi_functions_match_the_augmented_exponential(z):
     exp = scipy.linalg.expm(augmented)
     for k, phi in enumerate(phi_functions(*z)):
         np.testing.assert_allclose(np.reshape(phi, (2, 2)), exp[:2, 2 * k:2 * k + 2], rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("z", [(math.inf, 0.0, 0.0, 0.0), (0.1, -math.inf, 0.0, 0.0), (math.nan, 0.0, 0.0, 0.0)])
+def test_phi_functions_of_a_non_finite_matrix_are_nan_and_return(z):
+    """A diverged state gives an infinite Z: the series' remainder bound never falls, so the
+    term count must not be looped for. In a child process, so a regression fails instead of hanging."""
+    code = ("import math, sys; from evaluator.sensing.estimation import phi_functions; "
+            "blocks = phi_functions(*map(float, sys.argv[1:])); "
+            "sys.exit(0 if all(math.isnan(v) for b in blocks for v in b) else 3)")
+    done = subprocess.run([sys.executable, "-c", code, *map(str, z)], timeout=120,
+                          env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    assert done.returncode == 0
 
 
 def test_tracks_exactly_without_noise_from_the_true_initial_state(drive):

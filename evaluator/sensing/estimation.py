@@ -141,8 +141,13 @@ def phi_functions(z00: float, z01: float, z10: float, z11: float) -> tuple[tuple
 
     ``phi_3(Z) = sum_j Z^j/(j+3)!`` by Horner's rule with the fewest terms whose remainder
     is below double precision (from the 1-norm of ``Z``); then ``phi_k = Z phi_(k+1) + I/k!``.
+    A non-finite ``Z`` (a diverged state) gives NaN blocks, which the run's checks then report,
+    instead of a series that never reaches its remainder bound.
     """
     norm = max(abs(z00) + abs(z10), abs(z01) + abs(z11))
+    if not math.isfinite(norm):
+        undefined = (math.nan, math.nan, math.nan, math.nan)
+        return undefined, undefined, undefined, undefined
     terms = 0
     remainder = norm / 4.0  # bound of the first omitted term, times 3!
     while remainder > _ROUNDING:
