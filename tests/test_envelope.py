@@ -64,6 +64,16 @@ def test_no_change_over_the_scan(outcome, result):
     assert found == Boundary(result, None, None, True, Bisection(search()).scan())
 
 
+def test_speed_figure_legend_names_the_speeds_without_a_bracket():
+    """A line of the speed figure can only show bracketed cells: the others are named in its
+    legend entry, written out here by hand from the table's rows."""
+    from evaluator.report.envelope import speed_series_label
+    speeds = {"v15": 15.0, "v22": 22.0, "v30": 30.0}
+    group = pd.DataFrame({"speed_profile": ["v30", "v15", "v22"], "result": [ALL_FAIL, BRACKETED, ALL_PASS]})
+    assert speed_series_label("smc", group, speeds) == "smc (22 m/s: all pass, 30 m/s: all fail)"
+    assert speed_series_label("ii", group[group["result"] == BRACKETED], speeds) == "ii"
+
+
 def test_step_is_a_replay_of_the_outcomes_known_so_far():
     bisection, boundary = Bisection(search()), 0.3
     assert bisection.step({}) == bisection.scan()   # the whole scan at once

@@ -7,7 +7,8 @@
   are written as ``all pass`` / ``all fail`` (or ``error``) at mid-range.
 - ``figures/envelope_speed_<scenario>``, when the campaign sweeps two or more constant speed
   profiles: the boundary against the speed (the middle of each bracket, the bracket as an
-  error bar), one line per controller and combination of the other varying axes.
+  error bar), one line per controller and combination of the other varying axes; the speeds
+  whose cell has no bracket are named in the line's legend entry.
 """
 
 from __future__ import annotations
@@ -81,6 +82,17 @@ def boundary_figure(rows: pd.DataFrame, search: Search, scenario: str, figures_d
     return _save(figure, figures_dir, "envelope", scenario)
 
 
+def speed_series_label(name: str, group: pd.DataFrame, speeds: Mapping[str, float]) -> str:
+    """The legend entry of one line of the speed figure: ``name``, and the speeds [m/s] whose
+    cell has no bracket, with what it gave (``smc (30 m/s: all fail)``), which the line cannot show."""
+    unbracketed = group[group["result"] != BRACKETED]
+    if unbracketed.empty:
+        return name
+    notes = sorted((speeds[profile], RESULT_TEXT[result])
+                   for profile, result in zip(unbracketed["speed_profile"], unbracketed["result"]))
+    return f"{name} ({', '.join(f'{speed:g} m/s: {text}' for speed, text in notes)})"
+
+
 def speed_figure(rows: pd.DataFrame, search: Search, scenario: str, speeds: Mapping[str, float],
                  figures_dir: Path) -> str:
     """The boundary against the constant speed of each cell's speed profile (``speeds``:
@@ -95,6 +107,7 @@ def speed_figure(rows: pd.DataFrame, search: Search, scenario: str, speeds: Mapp
             results = ", ".join(sorted({RESULT_TEXT[result] for result in group["result"]}))
             panel.plot([], [], " ", label=f"{name}: {results} at every speed")
             continue
+        label = speed_series_label(name, group, speeds)
         group = found
         speed = np.array([speeds[profile] for profile in group["speed_profile"]])
         order = np.argsort(speed)
@@ -102,7 +115,7 @@ def speed_figure(rows: pd.DataFrame, search: Search, scenario: str, speeds: Mapp
         high = np.maximum(group["passing"], group["failing"]).to_numpy()[order]
         middle = (low + high) / 2
         panel.errorbar(speed[order], middle, yerr=[middle - low, high - middle], marker="o", capsize=3,
-                       color=f"C{index % 10}", label=name)
+                       color=f"C{index % 10}", label=label)
     panel.set_xlabel("speed [m/s]")
     panel.set_ylabel(f"boundary: {_axis_label(search)}")
     panel.set_ylim(search.low, search.high)
