@@ -31,7 +31,7 @@ from controllers.base import ControllerModel
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.files import write_atomic
 from evaluator.scenario import load_scenario
-from evaluator.trajectory import (COMPRESSION, SCHEMA_KEY, TIMESERIES_SCHEMA_VERSION, read_timeseries,
+from evaluator.trajectory import (SCHEMA_KEY, TIMESERIES_SCHEMA_VERSION, read_timeseries,
                                   timeseries_bytes, write_timeseries)
 from evaluator.vehicle.params import DEFAULT_VEHICLE, vehicle_preset
 
@@ -45,7 +45,7 @@ def former_bytes(frame) -> bytes:
     table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                            SCHEMA_KEY: str(TIMESERIES_SCHEMA_VERSION).encode()})
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression=COMPRESSION)
+    pq.write_table(table, sink, compression="zstd")
     return sink.getvalue().to_pybytes()
 
 

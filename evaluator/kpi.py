@@ -23,6 +23,7 @@ Conventions shared by all KPIs:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from dataclasses import dataclass
@@ -161,6 +162,30 @@ def _uniform(trajectory: pd.DataFrame, column: str) -> tuple[np.ndarray, np.ndar
     return grid, np.interp(grid, t, _values(trajectory, column))
 
 
+def _welch_density(y: np.ndarray, sample_rate: float, segment: int) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's one-sided power spectral density of ``y`` sampled at ``sample_rate`` [Hz]:
+    (frequencies [Hz], density [unit^2/Hz]).
+
+    Segments of ``segment`` samples overlapping by ``segment // 2`` (the samples after the last
+    whole segment unused), each detrended by its least-squares line, weighted by the periodic
+    Hann window ``w`` and transformed; the density is the mean over the segments of
+    ``|FFT|^2 / (sample_rate sum(w^2))``, doubled except at 0 Hz and the Nyquist frequency.
+    This is ``scipy.signal.welch(y, sample_rate, "hann", segment, segment // 2,
+    detrend="linear")`` (tests/test_kpi.py compares them), with all segments detrended and
+    transformed at once: scipy detrends one segment at a time by a least-squares solve, 3 of
+    the 3.5 ms of a 90 s run's KPIs.
+    """
+    segments = np.lib.stride_tricks.sliding_window_view(y, segment)[::segment - segment // 2]
+    offsets = np.arange(segment) - (segment - 1) / 2.0
+    slopes = segments @ offsets / (offsets @ offsets)
+    detrended = segments - segments.mean(axis=1, keepdims=True) - slopes[:, np.newaxis] * offsets
+    window = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(segment) / segment)
+    spectra = np.fft.rfft(detrended * window, axis=1)
+    density = np.mean(spectra.real**2 + spectra.imag**2, axis=0) / (sample_rate * np.sum(window**2))
+    density[1:(segment + 1) // 2] *= 2.0  # the one-sided density; an even segment's last bin is the Nyquist one
+    return np.fft.rfftfreq(segment, 1.0 / sample_rate), density
+
+
 def _iso_lateral_acceleration(trajectory: pd.DataFrame, settings: KpiSettings) -> tuple[np.ndarray, np.ndarray]:
     """``ay`` low-pass filtered as UN R79 prescribes: (uniform t [s], filtered ay [m/s^2]).
 
@@ -179,9 +204,21 @@ def _iso_lateral_acceleration(trajectory: pd.DataFrame, settings: KpiSettings) -
     sample_rate = 1.0 / (t[1] - t[0])
     if settings.iso_cutoff >= sample_rate / 2.0:
         return t, np.full_like(ay, math.nan)
-    sos = signal.butter(settings.iso_order, settings.iso_cutoff, fs=sample_rate, output="sos")
-    filtered, _ = signal.sosfilt(sos, ay, zi=signal.sosfilt_zi(sos) * ay[0])
+    sos, zi = _iso_filter(settings.iso_order, settings.iso_cutoff, sample_rate)
+    filtered, _ = signal.sosfilt(sos.copy(), ay, zi=zi * ay[0])  # sosfilt wants writable sections
     return t, filtered
+
+
+@functools.lru_cache(maxsize=16)
+def _iso_filter(order: int, cutoff: float, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Second-order sections of the Butterworth low-pass of :func:`_iso_lateral_acceleration`
+    (``order``, -3 dB at ``cutoff`` [Hz], sampled at ``sample_rate`` [Hz]) and their state
+    at rest under a unit input (read-only). Cached: the design costs 0.3 ms and both UN R79
+    KPIs of every run need the same one."""
+    sos = signal.butter(order, cutoff, fs=sample_rate, output="sos")
+    zi = signal.sosfilt_zi(sos)
+    sos.flags.writeable = zi.flags.writeable = False
+    return sos, zi
 
 
 # --- KPIs of the trajectory ----------------------------------------------------------------
@@ -274,8 +311,7 @@ def steer_chattering_index(trajectory: pd.DataFrame, settings: KpiSettings) -> f
     if cutoff >= 0.5 / step or t.size * step < 1.0 / cutoff:
         return math.nan
     segment = min(t.size, round(CHATTERING_SEGMENT_PERIODS / (cutoff * step)))
-    frequency, density = signal.welch(steer, fs=1.0 / step, window="hann", nperseg=segment,
-                                      noverlap=segment // 2, detrend="linear")
+    frequency, density = _welch_density(steer, 1.0 / step, segment)
     total = np.sum(density)
     if total * (frequency[1] - frequency[0]) <= STEER_ACTIVITY_FLOOR**2:
         return 0.0

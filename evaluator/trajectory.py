@@ -36,13 +36,14 @@ TIMESERIES_SUFFIX = ".parquet"
 """File name suffix of a saved time series."""
 SCHEMA_KEY = b"lateval.timeseries_schema"
 """Key of the schema version in the Parquet file's key-value metadata."""
-COMPRESSION = "zstd"
+COMPRESSION = "lz4"
 FLOAT_ENCODING = "BYTE_STREAM_SPLIT"
-"""Parquet encoding of the float columns. Written without dictionaries (float samples seldom
-repeat: dictionary encoding took 14 of the 18 ms of a 90 s series) or column statistics, the
-float columns byte-stream split before zstd: a 90 s, 34-column series encodes in about 4 ms
-of CPU into 1.2 MB (the former pandas table with dictionaries: 22 ms, 1.8 MB; snappy or lz4
-are 2 ms faster and 5-10 % larger). benchmarks/timeseries_write.py measures it."""
+"""Parquet compression (pyarrow writes "lz4" as the format's LZ4_RAW codec) and encoding of
+the float columns. Written without dictionaries (float samples seldom repeat: dictionary
+encoding took 14 of the 18 ms of a 90 s series) or column statistics, the float columns
+byte-stream split before compression: a 90 s, 36-column series encodes in about 3.5 ms of CPU
+into 1.49 MB (zstd: 5.2 ms, 1.47 MB; snappy 3.2 ms, 1.65 MB; the former pandas table with
+dictionaries: 22 ms, 1.8 MB). benchmarks/timeseries_write.py measures it."""
 
 
 def timeseries_bytes(frame: pd.DataFrame) -> bytes:

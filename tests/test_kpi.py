@@ -115,6 +115,22 @@ def test_chattering_cutoff_setting_and_mixture():
     assert kpis(df, chattering_cutoff=8.0)["steer_chattering_index"] == pytest.approx(0.0, abs=1e-3)
 
 
+@pytest.mark.parametrize("samples", [301, 2000, 4731])
+def test_chattering_index_is_that_of_scipys_welch_estimate(samples):
+    # scipy.signal.welch as the oracle: a whole record shorter than a segment (301 samples, odd),
+    # whole segments and a remainder the estimate leaves out; a random walk plus 3 Hz, sampled
+    # at 128 Hz so that the step is exact and the resampling changes nothing
+    t = np.arange(samples) / 128.0
+    steer = np.cumsum(np.random.default_rng(samples).normal(size=samples)) * 1e-3 + 0.01 * np.sin(2 * np.pi * 3.0 * t)
+    segment = min(samples, 640)  # ten periods of the 2 Hz cut-off
+    frequency, density = signal.welch(steer, fs=128.0, window="hann", nperseg=segment, noverlap=segment // 2,
+                                      detrend="linear")
+    expected = np.sum(density[frequency > DEFAULTS.chattering_cutoff]) / np.sum(density)
+    assert 0.01 < expected < 0.99
+    # 1e-12: the same sums of the same spectra, in another order
+    assert compute_kpis(trajectory(t, steer=steer))["steer_chattering_index"] == pytest.approx(expected, rel=1e-12)
+
+
 def test_chattering_without_activity_or_resolution():
     t = np.arange(0.0, 5.0, 0.01)
     assert compute_kpis(trajectory(t, steer=0.03))["steer_chattering_index"] == 0.0

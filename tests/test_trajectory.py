@@ -45,7 +45,7 @@ def test_float_columns_are_byte_stream_split_without_dictionaries_or_statistics(
     for group in range(metadata.num_row_groups):
         for index in range(metadata.num_columns):
             column = metadata.row_group(group).column(index)
-            assert FLOAT_ENCODING in column.encodings and column.compression == "ZSTD", column.path_in_schema
+            assert FLOAT_ENCODING in column.encodings and column.compression == "LZ4", column.path_in_schema  # LZ4_RAW, as pyarrow names it
             assert not {"PLAIN_DICTIONARY", "RLE_DICTIONARY"} & set(column.encodings), column.path_in_schema
             assert not column.is_stats_set, column.path_in_schema
 
