@@ -7,24 +7,33 @@ classical RK4 step of the plant with that wheel angle held (zero-order hold at t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from evaluator.vehicle.actuator import actuator_step
-from evaluator.vehicle.plants import STATE_SIZE, lateral_acceleration, rates
+from evaluator.vehicle.plants import STATE_SIZE, axle_loads, held_rates, inverse_speed, lateral_acceleration
 
 
 @njit(cache=True)
 def rk4_step(model: int, x: np.ndarray, delta: float, vx: float, ax: float, mu: float,
              p: np.ndarray, h: float) -> None:
     """One classical Runge-Kutta step of length ``h`` [s], in place on ``x`` (no allocation:
-    the stages are tuples of :func:`evaluator.vehicle.plants.rates`)."""
+    the stages are tuples of :func:`evaluator.vehicle.plants.held_rates`, which share the
+    cosine of the held wheel angle, the axle loads and the reciprocals of the three speeds)."""
     x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
-    vx_mid = vx + 0.5 * h * ax
-    k1 = rates(model, x2, x3, x4, delta, vx, ax, mu, p)
-    k2 = rates(model, x2 + 0.5 * h * k1[2], x3 + 0.5 * h * k1[3], x4 + 0.5 * h * k1[4], delta, vx_mid, ax, mu, p)
-    k3 = rates(model, x2 + 0.5 * h * k2[2], x3 + 0.5 * h * k2[3], x4 + 0.5 * h * k2[4], delta, vx_mid, ax, mu, p)
-    k4 = rates(model, x2 + h * k3[2], x3 + h * k3[3], x4 + h * k3[4], delta, vx + h * ax, ax, mu, p)
+    vx_mid, vx_end = vx + 0.5 * h * ax, vx + h * ax
+    inv_vx, inv_mid, inv_end = inverse_speed(vx), inverse_speed(vx_mid), inverse_speed(vx_end)
+    cos_delta = math.cos(delta)
+    Fzf, Fzr = axle_loads(ax, p)
+    k1 = held_rates(model, x2, x3, x4, delta, cos_delta, vx, inv_vx, mu, Fzf, Fzr, p)
+    k2 = held_rates(model, x2 + 0.5 * h * k1[2], x3 + 0.5 * h * k1[3], x4 + 0.5 * h * k1[4], delta, cos_delta, vx_mid,
+                    inv_mid, mu, Fzf, Fzr, p)
+    k3 = held_rates(model, x2 + 0.5 * h * k2[2], x3 + 0.5 * h * k2[3], x4 + 0.5 * h * k2[4], delta, cos_delta, vx_mid,
+                    inv_mid, mu, Fzf, Fzr, p)
+    k4 = held_rates(model, x2 + h * k3[2], x3 + h * k3[3], x4 + h * k3[4], delta, cos_delta, vx_end, inv_end, mu,
+                    Fzf, Fzr, p)
     x[0] = x0 + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
     x[1] = x1 + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
     x[2] = x2 + h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])

@@ -37,9 +37,12 @@ STATE_SIZE = 5
 
 
 # Indices of the packed parameter vector: the vehicle's parameters, then values derived from
-# them once per vehicle (static axle loads [N], Magic Formula stiffness factors [1/rad]).
-P_M, P_IZ, P_LF, P_LR, P_CF, P_CR, P_H, P_CF_SHAPE, P_EF, P_CR_SHAPE, P_ER, P_FZF0, P_FZR0, P_BF, P_BR = range(15)
-P_SIZE = 15
+# them once per vehicle (static axle loads [N], Magic Formula stiffness factors [1/rad], 1/m
+# [1/kg], 1/Iz [1/(kg m^2)]: a product costs a third of a division's latency on the chain of
+# the four RK4 stages).
+(P_M, P_IZ, P_LF, P_LR, P_CF, P_CR, P_H, P_CF_SHAPE, P_EF, P_CR_SHAPE, P_ER, P_FZF0, P_FZR0, P_BF, P_BR, P_INV_M,
+ P_INV_IZ) = range(17)
+P_SIZE = 17
 
 LOW_SPEED = 1.0
 """Speed below which the kinematic model replaces the dynamic one [m/s]."""
@@ -58,6 +61,7 @@ def pack_params(vehicle: VehicleParams) -> np.ndarray:
     p[P_FZF0], p[P_FZR0] = static_axle_loads(vehicle.m, vehicle.Lf, vehicle.Lr)
     p[P_BF] = magic_formula_factor(vehicle.Cf, p[P_FZF0], vehicle.tyre_front.C)
     p[P_BR] = magic_formula_factor(vehicle.Cr, p[P_FZR0], vehicle.tyre_rear.C)
+    p[P_INV_M], p[P_INV_IZ] = 1.0 / vehicle.m, 1.0 / vehicle.Iz
     return p
 
 
@@ -70,29 +74,47 @@ def static_axle_loads(m: float, Lf: float, Lr: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def axle_forces(model: int, vy: float, r: float, delta: float, vx: float, ax: float,
-                mu: float, p: np.ndarray) -> tuple[float, float]:
-    """Front and rear axle lateral forces [N] in the wheel frames."""
+def inverse_speed(vx: float) -> float:
+    """``1 / vx`` [s/m] where the dynamic models use it, 0 below ``LOW_SPEED`` (unused there; vx
+    may be 0)."""
+    return 0.0 if vx < LOW_SPEED else 1.0 / vx
+
+
+@njit(cache=True)
+def axle_loads(ax: float, p: np.ndarray) -> tuple[float, float]:
+    """Front and rear axle loads [N]: the static loads and the longitudinal load transfer
+    ``m ax h_cg / L`` at the longitudinal acceleration ``ax`` [m/s^2]."""
+    transfer = p[P_M] * ax * p[P_H] / (p[P_LF] + p[P_LR])
+    return p[P_FZF0] - transfer, p[P_FZR0] + transfer
+
+
+@njit(cache=True)
+def axle_forces(model: int, vy: float, r: float, delta: float, inv_vx: float, mu: float, Fzf: float, Fzr: float,
+                p: np.ndarray) -> tuple[float, float]:
+    """Front and rear axle lateral forces [N] in the wheel frames at the speed ``1 / inv_vx``
+    [m/s] with the axle loads ``Fzf``, ``Fzr`` [N] (:func:`axle_loads`; the linear model
+    ignores them)."""
     Lf, Lr = p[P_LF], p[P_LR]
     if model == LINEAR:
-        alpha_f = delta - (vy + Lf * r) / vx
-        alpha_r = -(vy - Lr * r) / vx
+        alpha_f = delta - (vy + Lf * r) * inv_vx
+        alpha_r = -(vy - Lr * r) * inv_vx
         return linear_axle_force(alpha_f, mu, p[P_CF]), linear_axle_force(alpha_r, mu, p[P_CR])
-    transfer = p[P_M] * ax * p[P_H] / (Lf + Lr)
     # atan of the ratio, not atan2: the same angle for vx > 0 (the dynamic models run above
     # LOW_SPEED), and about 10 % less time per plant step.
-    alpha_f = delta - math.atan((vy + Lf * r) / vx)
-    alpha_r = -math.atan((vy - Lr * r) / vx)
-    Fyf = magic_formula_force(alpha_f, mu, p[P_FZF0] - transfer, p[P_BF], p[P_CF_SHAPE], p[P_EF])
-    Fyr = magic_formula_force(alpha_r, mu, p[P_FZR0] + transfer, p[P_BR], p[P_CR_SHAPE], p[P_ER])
+    alpha_f = delta - math.atan((vy + Lf * r) * inv_vx)
+    alpha_r = -math.atan((vy - Lr * r) * inv_vx)
+    Fyf = magic_formula_force(alpha_f, mu, Fzf, p[P_BF], p[P_CF_SHAPE], p[P_EF])
+    Fyr = magic_formula_force(alpha_r, mu, Fzr, p[P_BR], p[P_CR_SHAPE], p[P_ER])
     return Fyf, Fyr
 
 
 @njit(cache=True)
-def rates(model: int, psi: float, vy: float, r: float, delta: float, vx: float, ax: float, mu: float,
-          p: np.ndarray) -> tuple[float, float, float, float, float]:
-    """``dx/dt`` of the plant ``model`` in the state order ``X, Y, PSI, VY, R`` (the
-    right-hand side depends on the state through ``psi``, ``vy`` and ``r`` only)."""
+def held_rates(model: int, psi: float, vy: float, r: float, delta: float, cos_delta: float, vx: float,
+               inv_vx: float, mu: float, Fzf: float, Fzr: float,
+               p: np.ndarray) -> tuple[float, float, float, float, float]:
+    """:func:`rates` with what a plant step holds computed by the caller: ``cos_delta`` =
+    cos(delta), ``inv_vx`` = 1 / vx [s/m] and the axle loads ``Fzf``, ``Fzr`` [N]
+    (:func:`axle_loads`), so that the four stages of an RK4 step share them."""
     c, s = math.cos(psi), math.sin(psi)
     dx = vx * c - vy * s
     dy = vx * s + vy * c
@@ -103,10 +125,19 @@ def rates(model: int, psi: float, vy: float, r: float, delta: float, vx: float, 
         beta_k = math.atan(Lr * tan_delta / L)
         return (dx, dy, r, (vx * math.tan(beta_k) - vy) / LOW_SPEED_RELAXATION,
                 (vx * math.cos(beta_k) * tan_delta / L - r) / LOW_SPEED_RELAXATION)
-    Fyf, Fyr = axle_forces(model, vy, r, delta, vx, ax, mu, p)
+    Fyf, Fyr = axle_forces(model, vy, r, delta, inv_vx, mu, Fzf, Fzr, p)
     if model == NONLINEAR:
-        Fyf *= math.cos(delta)
-    return dx, dy, r, (Fyf + Fyr) / p[P_M] - vx * r, (Lf * Fyf - Lr * Fyr) / p[P_IZ]
+        Fyf *= cos_delta
+    return dx, dy, r, (Fyf + Fyr) * p[P_INV_M] - vx * r, (Lf * Fyf - Lr * Fyr) * p[P_INV_IZ]
+
+
+@njit(cache=True)
+def rates(model: int, psi: float, vy: float, r: float, delta: float, vx: float, ax: float, mu: float,
+          p: np.ndarray) -> tuple[float, float, float, float, float]:
+    """``dx/dt`` of the plant ``model`` in the state order ``X, Y, PSI, VY, R`` (the
+    right-hand side depends on the state through ``psi``, ``vy`` and ``r`` only)."""
+    Fzf, Fzr = axle_loads(ax, p)
+    return held_rates(model, psi, vy, r, delta, math.cos(delta), vx, inverse_speed(vx), mu, Fzf, Fzr, p)
 
 
 @njit(cache=True)
