@@ -10,6 +10,7 @@ import pytest
 import sumolib
 
 from controllers.base import ControllerModel
+from evaluator import defaults
 from evaluator.cli import main
 from evaluator.cosim.loop import RunConfig, run_cosim
 from evaluator.ego import InitialCondition
@@ -126,27 +127,33 @@ def test_same_seed_same_numbers_other_seed_other_traffic():
 
 @pytest.mark.parametrize("name, duration, first_windows", [
     ("highway_curves", 15.0, [("hw1", "hw2"), ("hw2",)]),  # hw1 is 380.7 m: the ego departs 318 m before its end
-    ("urban_junction", None, None)])  # cross traffic only (no leader), a junction on the route
+    ("urban_junction", None, None),  # cross traffic only (no leader), a junction on the route
+    # the ego alone: c2 (263.9 m) joins 30 m before the end of c1 (708.8 m), not 300 m
+    ("paper_circuit", 40.0, [("c1", "c2"), ("c2",)])])
 def test_the_route_window_gives_the_series_of_the_whole_route(name, duration, first_windows, monkeypatch):
     """SUMO has a window of the ego's route (moveToXY's matching scans every lane of it): the
-    gaps, collisions, lanes and residuals are those of a run with the whole route."""
+    gaps, collisions, lanes and residuals are those of a run with the whole route. Between two
+    moves of the window most syncs read only the ego's lane position."""
     import libsumo
 
     from evaluator.cosim import session
 
-    windows = []
-    set_route = libsumo.vehicle.setRouteID
+    windows, renewals = [], []
+    set_route, route_index = libsumo.vehicle.setRouteID, libsumo.vehicle.getRouteIndex
     monkeypatch.setattr(libsumo.vehicle, "setRouteID", lambda vehicle, route: (
         windows.append(tuple(libsumo.route.getEdges(route))), set_route(vehicle, route)))
+    monkeypatch.setattr(libsumo.vehicle, "getRouteIndex", lambda vehicle: renewals.append(1) or route_index(vehicle))
     windowed = run(name, duration=duration, traffic_aware=True)
-    moves = len(windows)
-    monkeypatch.setattr(session, "ROUTE_AHEAD", math.inf)
-    monkeypatch.setattr(session, "ROUTE_BEHIND", math.inf)
+    moves, evaluated, syncs = len(windows), len(renewals), round(windowed.sim_time / defaults.SUMO_DT)
+    for bound in ("ROUTE_AHEAD", "ROUTE_AHEAD_ALONE", "ROUTE_BEHIND"):
+        monkeypatch.setattr(session, bound, math.inf)
     whole = run(name, duration=duration, traffic_aware=True)
     assert windowed.status == whole.status == "ok", (windowed.message, whole.message)
     assert moves > 0 and len(windows) == moves  # the window moved; the whole route never did
+    assert evaluated < syncs / 10  # measured: 4 evaluations in 150, 331 and 400 syncs
     if first_windows:
         assert windows[:len(first_windows)] == first_windows
+    if name == "highway_curves":
         assert np.isfinite(windowed.timeseries.gap_leader).any() and np.isfinite(windowed.timeseries.gap_follower).any()
     pd.testing.assert_frame_equal(windowed.timeseries.drop(columns=TIMING), whole.timeseries.drop(columns=TIMING),
                                   check_exact=True)

@@ -21,7 +21,12 @@ highway_curves' full route, 20 us on one of its edges), so the ego's SUMO route 
 of its full route: the edges from ``ROUTE_BEHIND`` behind its rear to the first that ends
 ``ROUTE_AHEAD`` ahead of its front, renewed as it drives (about twice per edge) with a new
 route and ``setRouteID`` (``setRoute`` keeps the passed edges). SUMO's leader search runs
-along the route, and the window always reaches beyond its range.
+along the route, and the window always reaches beyond its range; with the ego alone in the
+simulation (no neighbours are looked up) it reaches only beyond the distance the ego can drive
+in a step (``ROUTE_AHEAD_ALONE``). After each renewal the session keeps the lane position up
+to which the window cannot change, and until the ego passes it or changes lane a sync costs
+one getter (``getLanePosition``) instead of the renewal. The neighbours' context subscription
+exists only once another vehicle is loaded, and a neighbour's size is read once.
 """
 
 from __future__ import annotations
@@ -48,6 +53,10 @@ search range and more than a vehicle's length), or to the end of its full route.
 ROUTE_BEHIND = 20.0
 """... and keeps the edges that end less than this far behind its rear bumper [m], so that a
 pose near a junction still matches the lanes just passed."""
+EGO_MAX_SPEED = 100.0  # the ego type's maxSpeed [m/s]
+ROUTE_AHEAD_ALONE = 20.0
+"""With the ego alone, its SUMO route reaches this far [m] plus what it drives in a step at
+EGO_MAX_SPEED ahead of its front bumper (the next edge is in the route before the ego enters it)."""
 
 
 class EgoObservation(NamedTuple):
@@ -97,6 +106,10 @@ class SumoSession:
         self._lane_lengths: dict[str, float] = {}
         self._window = (0, 0)
         self._routes = 0
+        self._hold = ("", False, -math.inf)  # (lane, alone, lane position): the window holds before it
+        self._subscribed = False
+        self._sizes: dict[str, tuple[float, float, float]] = {}
+        self._min_gaps: dict[str, float] = {}
 
     def start(self) -> None:
         import libsumo
@@ -118,7 +131,7 @@ class SumoSession:
         sumo.vehicletype.setWidth(EGO_TYPE, vehicle.width)
         sumo.vehicletype.setSpeedFactor(EGO_TYPE, 2.0)
         sumo.vehicletype.setSpeedDeviation(EGO_TYPE, 0.0)
-        sumo.vehicletype.setMaxSpeed(EGO_TYPE, 100.0)
+        sumo.vehicletype.setMaxSpeed(EGO_TYPE, EGO_MAX_SPEED)
         sumo.vehicletype.setAccel(EGO_TYPE, 50.0)
         sumo.vehicletype.setDecel(EGO_TYPE, 50.0)
         sumo.vehicletype.setEmergencyDecel(EGO_TYPE, 50.0)
@@ -127,7 +140,7 @@ class SumoSession:
             self._route = tuple(route_edges)
             self._edge_lengths = tuple(min(sumo.lane.getLength(f"{edge}_{k}") for k in range(sumo.edge.getLaneNumber(edge)))
                                        for edge in self._route)
-            self._window = (0, self._window_end(0, self._edge_lengths[0] - depart_pos))
+            self._window = (0, self._window_end(0, self._edge_lengths[0] - depart_pos, ROUTE_AHEAD))
             sumo.route.add(EGO_ROUTE, list(self._route[:self._window[1] + 1]))
             sumo.vehicle.add(EGO_ID, EGO_ROUTE, EGO_TYPE, depart="now", departLane=str(lane_index),
                              departPos=repr(depart_pos), departSpeed=repr(speed))
@@ -138,7 +151,7 @@ class SumoSession:
         self._cg_to_front = vehicle.cg_to_front_bumper
         self._ego_min_gap = sumo.vehicletype.getMinGap(EGO_TYPE)
         self._ego_size = (vehicle.length, vehicle.width)
-        sumo.vehicle.subscribeContext(EGO_ID, sumo.CMD_GET_VEHICLE_VARIABLE, BODY_RANGE, [sumo.VAR_POSITION])
+        self._alone_ahead = ROUTE_AHEAD_ALONE + EGO_MAX_SPEED * self.step_length
 
     def place_ego(self, x: float, y: float, yaw: float) -> None:
         """Move the ego so that its centre of gravity is at (x, y) [m] with yaw [rad]."""
@@ -154,43 +167,53 @@ class SumoSession:
         self._sumo.simulationStep()
 
     def step(self, speed: float) -> EgoObservation:
-        """Advance SUMO by one step, then set the ego's speed to the plant's ``speed`` [m/s]
-        and report the ego. SUMO derives a moved vehicle's speed from the distance along its
-        lanes, which jumps for a step where the ego changes lane or enters a junction (a
-        one-step spike of up to 25 m/s measured on paper_circuit); ``setPreviousSpeed``
-        replaces it with the true speed, which followers then use."""
+        """Advance SUMO by one step, then set the ego's speed to the plant's ``speed`` [m/s],
+        renew the window of its route and report the ego. SUMO derives a moved vehicle's speed
+        from the distance along its lanes, which jumps for a step where the ego changes lane or
+        enters a junction (a one-step spike of up to 25 m/s measured on paper_circuit);
+        ``setPreviousSpeed`` replaces it with the true speed, which followers then use."""
         self.advance()
-        self._sumo.vehicle.setPreviousSpeed(EGO_ID, speed)
-        observation = self.observe()
-        if observation.lane_id and len(self._route) > 1:
-            self._renew_route(observation.lane_id)
-        return observation
+        sumo = self._sumo
+        sumo.vehicle.setPreviousSpeed(EGO_ID, speed)
+        lane_id = sumo.vehicle.getLaneID(EGO_ID)
+        # the ego alone, none to come (ego-only runs): no neighbours to look for. (The vehicles
+        # in the network and those yet to depart, a count, cheaper than getIDCount's list.)
+        alone = sumo.simulation.getMinExpectedNumber() == 1
+        if lane_id and len(self._route) > 1:
+            self._renew_route(lane_id, alone)
+        return self.observe(lane_id, alone)
 
-    def _window_end(self, last: int, ahead: float) -> int:
-        """Index of the last route edge the window needs when the route edge of index
-        ``last`` ends ``ahead`` [m] ahead of the ego."""
-        while ahead < ROUTE_AHEAD and last + 1 < len(self._route):
+    def _window_end(self, last: int, ahead: float, reach: float) -> int:
+        """Index of the last route edge the window needs to reach ``reach`` [m] ahead of the
+        ego when the route edge of index ``last`` ends ``ahead`` [m] ahead of it."""
+        while ahead < reach and last + 1 < len(self._route):
             last += 1
             ahead += self._edge_lengths[last]
         return last
 
-    def _renew_route(self, lane_id: str) -> None:
+    def _renew_route(self, lane_id: str, alone: bool) -> None:
         """Move the window of the ego's SUMO route (``lane_id``: its lane after the last
-        step): add the edges of its full route that start less than ``ROUTE_AHEAD`` ahead of
-        it, drop those that end more than ``ROUTE_BEHIND`` behind it. Edge lengths are the
-        shortest lane's and junction lanes count as zero, so the window is never short of
-        these distances."""
+        step; ``alone``: no other vehicle in the simulation or to come): add the edges of its
+        full route that start less than ``ROUTE_AHEAD`` (alone: ``ROUTE_AHEAD_ALONE`` and a
+        step's drive) ahead of it, drop those that end more than ``ROUTE_BEHIND`` behind it.
+        Edge lengths are the shortest lane's and junction lanes count as zero, so the window
+        is never short of these distances."""
         vehicle = self._sumo.vehicle
+        position = vehicle.getLanePosition(EGO_ID)
+        hold_lane, hold_alone, hold_position = self._hold
+        if position < hold_position and lane_id == hold_lane and alone == hold_alone:
+            return
         first, last = self._window
         index = first + vehicle.getRouteIndex(EGO_ID)
-        position = vehicle.getLanePosition(EGO_ID)
         length = self._lane_lengths.get(lane_id)
         if length is None:
             length = self._lane_lengths[lane_id] = self._sumo.lane.getLength(lane_id)
-        last = self._window_end(last, length - position + sum(self._edge_lengths[index + 1:last + 1]))
+        reach = self._alone_ahead if alone else ROUTE_AHEAD
+        last = self._window_end(last, length - position + sum(self._edge_lengths[index + 1:last + 1]), reach)
         # on a junction the route's current edge is the one before it: trim on normal lanes
         # only, and never so that the current edge would occur earlier in the window (a loop)
-        if index > first and not lane_id.startswith(":") and self._route[index] not in self._route[first:index]:
+        trims = index > first and not lane_id.startswith(":") and self._route[index] not in self._route[first:index]
+        if trims:
             behind = position - self._ego_size[0]
             first = index
             while first > self._window[0] and behind < ROUTE_BEHIND:
@@ -202,18 +225,25 @@ class SumoSession:
             self._sumo.route.add(name, list(self._route[first:last + 1]))
             vehicle.setRouteID(EGO_ID, name)
             self._window = (first, last)
+        # The lane positions at which the window would next grow (the tests above, solved for
+        # the position) and be trimmed; 1 um short of them against rounding.
+        grows = length + sum(self._edge_lengths[index + 1:last + 1]) - reach if last + 1 < len(self._route) else math.inf
+        trimmed = ROUTE_BEHIND + self._ego_size[0] - sum(self._edge_lengths[first + 1:index]) \
+            if trims and index > first else math.inf
+        self._hold = (lane_id, alone, min(grows, trimmed) - 1e-6)
 
-    def observe(self) -> EgoObservation:
-        """The ego and its neighbours as SUMO has them after the last step."""
+    def observe(self, lane_id: str, alone: bool) -> EgoObservation:
+        """The ego and its neighbours as SUMO has them after the last step, given the ego's
+        lane and whether it is ``alone`` (no other vehicle in the simulation or to come)."""
         sumo = self._sumo
         vehicle = sumo.vehicle
         x, y = vehicle.getPosition(EGO_ID)
-        lane_id = vehicle.getLaneID(EGO_ID)
-        # the ego alone, none to come (ego-only runs): no neighbours to look for. (The vehicles
-        # in the network and those yet to depart, a count, cheaper than getIDCount's list.)
-        if sumo.simulation.getMinExpectedNumber() == 1:
+        if alone:
             return EgoObservation(x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=math.nan,
                                   leader_speed=math.nan, gap_follower=math.nan, collision=False, collision_with="")
+        if not self._subscribed:  # the results are there at once, then after each step
+            vehicle.subscribeContext(EGO_ID, sumo.CMD_GET_VEHICLE_VARIABLE, BODY_RANGE, [sumo.VAR_POSITION])
+            self._subscribed = True
         # SUMO's leader and follower distances leave out the rear vehicle's minGap.
         leader = vehicle.getLeader(EGO_ID, NEIGHBOUR_RANGE)
         if leader:
@@ -221,7 +251,13 @@ class SumoSession:
         else:
             gap_leader = leader_speed = math.nan
         follower = vehicle.getFollower(EGO_ID, NEIGHBOUR_RANGE)
-        gap_follower = follower[1] + vehicle.getMinGap(follower[0]) if follower and follower[0] else math.nan
+        if follower and follower[0]:
+            min_gap = self._min_gaps.get(follower[0])
+            if min_gap is None:
+                min_gap = self._min_gaps[follower[0]] = vehicle.getMinGap(follower[0])
+            gap_follower = follower[1] + min_gap
+        else:
+            gap_follower = math.nan
         partners = [c.victim if c.collider == EGO_ID else c.collider for c in sumo.simulation.getCollisions()
                     if EGO_ID in (c.collider, c.victim)]
         nearby = vehicle.getContextSubscriptionResults(EGO_ID)
@@ -242,15 +278,20 @@ class SumoSession:
         front bumper, so one whose front bumper is farther from the ego's centre than the two
         half diagonals and its half length (plus 1 m against rounding) cannot overlap, and its
         body (its angle) is not asked for. The subscription holds only positions: SUMO's
-        results cost about 0.3 us per vehicle and variable to read, a getter 0.2 us."""
-        vehicle, position = self._sumo.vehicle, self._sumo.VAR_POSITION
+        results cost about 0.3 us per vehicle and variable to read, a getter 0.2 us; a
+        vehicle's length and width (its type's: runs change no type) are read once."""
+        vehicle, position, sizes = self._sumo.vehicle, self._sumo.VAR_POSITION, self._sizes
         ego_reach = 0.5 * math.hypot(ego.length, ego.width) + 1.0
         overlapping, leader_body = [], None
         for name, values in nearby.items():
             if name == EGO_ID:
                 continue
-            (x, y), other_length, other_width = values[position], vehicle.getLength(name), vehicle.getWidth(name)
-            reach = ego_reach + 0.5 * (math.hypot(other_length, other_width) + other_length)
+            size = sizes.get(name)
+            if size is None:
+                length, width = vehicle.getLength(name), vehicle.getWidth(name)
+                size = sizes[name] = (length, width, 0.5 * (math.hypot(length, width) + length))
+            (x, y), (other_length, other_width, other_reach) = values[position], size
+            reach = ego_reach + other_reach
             close = (x - ego.x) ** 2 + (y - ego.y) ** 2 < reach * reach
             if close or name == leader_id:
                 body = body_from_front(x, y, sumo_angle_to_yaw(vehicle.getAngle(name)), other_length, other_width)
