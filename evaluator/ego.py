@@ -25,7 +25,7 @@ from evaluator import segment as seg
 from evaluator.road.path import ReferencePath
 from evaluator.road.preview import preview, resolve_distances
 from evaluator.road.reference_path import PolylinePath
-from evaluator.sensing.estimation import CONSTANTS_SIZE, COVARIANCE_SIZE, STATE_SIZE
+from evaluator.sensing.estimation import CONSTANTS_SIZE, COVARIANCE_SIZE, X_SIZE
 from evaluator.sensing.sensors import Sensors
 from evaluator.speed import IDMParams, SpeedFollower
 from evaluator.trajectory import BASE_COLUMNS
@@ -168,7 +168,7 @@ class EgoVehicle:
         if estimator is not None:
             self._kalman = (estimator.constants, estimator.x, estimator.P, estimator.started)
         else:
-            self._kalman = (np.zeros(CONSTANTS_SIZE), np.zeros(STATE_SIZE), np.zeros(COVARIANCE_SIZE),
+            self._kalman = (np.zeros(CONSTANTS_SIZE), np.zeros(X_SIZE), np.zeros(COVARIANCE_SIZE),
                             np.zeros(1, dtype=np.bool_))
         self._diag = np.zeros(len(self._diagnostic_names))
         rows = log_rows if log_rows is not None else INITIAL_LOG_ROWS

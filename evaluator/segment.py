@@ -34,7 +34,6 @@ from controllers.compiled import control_law
 from evaluator.longitudinal import friction_limited_acceleration
 from evaluator.road.friction import friction_law
 from evaluator.road.projection import project_on_samples, start_sample, value_at
-from evaluator.analysis.transfer import BETA, E_DOT
 from evaluator.sensing.estimation import kalman_step
 from evaluator.sensing.noise import noisy_value
 from evaluator.speed import follower_acceleration, follower_target, idm_law
@@ -79,7 +78,8 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     The measurement of step ``j`` is the truth of step ``max(j - delay, 0)`` (the first sample
     is repeated until the delay is filled) with bias and noise ``draws[j]``; in mode
     ESTIMATED the Kalman filter, fed the delayed wheel angle and heading rate, gives the
-    sideslip and the lateral-error rate. Ideal sensing passes the truth."""
+    sideslip and the lateral-error rate, predicted over the delay with the wheel angles logged
+    since. Ideal sensing passes the truth."""
     x, y, yaw, vy, r = plant[X], plant[Y], plant[PSI], plant[VY], plant[R]
     ego[E_S] = s
     ego[E_MU] = mu
@@ -107,10 +107,13 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     if mode == NOISY:
         row[C_MEAS_BETA], row[C_MEAS_E_DOT] = old[C_BETA], old[C_E_DOT]
     else:
-        kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed, old[C_STEER], old[C_HEADING_RATE], yaw_rate,
-                    lateral_error, heading_error, True)
+        steer_since = np.empty(delay)  # the wheel angles since the measurements' instant
+        for i in range(delay):
+            steer_since[i] = log[max(j - delay + 1 + i, 0), C_STEER]
+        row[C_MEAS_BETA], row[C_MEAS_E_DOT] = kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed,
+                                                          old[C_STEER], old[C_HEADING_RATE], yaw_rate, lateral_error,
+                                                          heading_error, True, steer_since)
         kalman_started[0] = True
-        row[C_MEAS_BETA], row[C_MEAS_E_DOT] = kalman_x[BETA], kalman_x[E_DOT]
     ego[E_MEAS_VX] = speed
 
 

@@ -1,4 +1,5 @@
-"""The sideslip Kalman filter against the exact linear model simulated with scipy."""
+"""The sideslip Kalman filter against the exact linear model simulated with scipy, and with
+Magic Formula tyres against the nonlinear single-track model integrated by scipy."""
 
 import dataclasses
 import math
@@ -8,12 +9,15 @@ import sys
 
 import numpy as np
 import pytest
+import scipy.integrate
 import scipy.linalg
 
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model
 from evaluator.errors import ConfigError
-from evaluator.sensing.estimation import KalmanParams, SideslipKalmanFilter, phi_functions
+from evaluator.sensing.estimation import KalmanParams, SideslipKalmanFilter, magic_formula_slope, phi_functions
 from evaluator.vehicle.params import PRESETS, vehicle_preset, with_model_error
+from evaluator.vehicle.plants import static_axle_loads
+from evaluator.vehicle.tyres import magic_formula_axle_force, magic_formula_factor, magic_formula_force
 
 SEDAN = vehicle_preset("rajamani_sedan")
 DT = 0.01
@@ -39,13 +43,20 @@ def zoh(vehicle, mu, vx, dt=DT):
     return exp[:4, :4], exp[:4, 4:]
 
 
+def held(samples, k):
+    """What the filter holds over step k: the mean of the samples at the step's ends (the
+    first step, which the filter does not predict, holds its own sample)."""
+    return 0.5 * (samples[max(k - 1, 0)] + samples[k])
+
+
 def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, scale_step_std=0.0):
     """A drive on the exact linear model: speed 10 -> 30 m/s over 20 s, curvature 0.01 sin(2 pi t/12),
     steer = feed-forward (7) + a PD on the true error + a 0.005 rad, 0.7 Hz excitation.
-    Inputs are held over each step (the filter's assumption); ``disturbance_std`` draws w_a, w_r
-    per step from ``default_rng(seed)``, and ``scale_step_std`` [-] the steps of random walks of
-    the relative errors of Cf and Cr (the filter's c_f, c_r). Returns t, vx, rho, delta, x
-    (x[k] at the end of step k)."""
+    Speed, steer and curvature are sampled at the end of each step and the truth holds over
+    step k the mean of the samples k - 1 and k (the filter's assumption); ``disturbance_std``
+    draws w_a, w_r per step from ``default_rng(seed)``, and ``scale_step_std`` [-] the steps of
+    random walks of the relative errors of Cf, Cr and 1/Iz (the filter's c_f, c_r, c_z).
+    Returns t, vx, rho, delta, x (x[k] at the end of step k)."""
     rng = np.random.default_rng(seed)
     n = round(duration / DT)
     t = DT * np.arange(1, n + 1)
@@ -55,17 +66,23 @@ def simulate(vehicle, mu, duration=30.0, disturbance_std=(0.0, 0.0), seed=0, sca
     delta = np.empty(n)
     states = np.empty((n, 4))
     x = np.zeros(4)
-    scales = np.zeros(2)
+    scales = np.zeros(3)
     for k in range(n):
         feed_forward = (L + v.m * vx[k] ** 2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
         delta[k] = feed_forward - 0.04 * x[E] - 0.04 * x[E_DOT] + 0.005 * math.sin(2 * math.pi * 0.7 * t[k])
-        truth = dataclasses.replace(v, Cf=v.Cf * (1.0 + scales[0]), Cr=v.Cr * (1.0 + scales[1]))
-        phi, gamma = zoh(truth, mu, vx[k])
+        truth = dataclasses.replace(v, Cf=v.Cf * (1.0 + scales[0]), Cr=v.Cr * (1.0 + scales[1]),
+                                    Iz=v.Iz / (1.0 + scales[2]))
+        phi, gamma = zoh(truth, mu, held(vx, k))
         w = rng.standard_normal(2) * np.asarray(disturbance_std)
-        x = phi @ x + gamma @ np.array([delta[k], rho[k], w[0], w[1]])
-        scales += scale_step_std * rng.standard_normal(2)
+        x = phi @ x + gamma @ np.array([held(delta, k), held(rho, k), w[0], w[1]])
+        scales += scale_step_std * rng.standard_normal(3)
         states[k] = x
     return t, vx, rho, delta, states
+
+
+def linear_filter(vehicle, params=KalmanParams()):
+    """The filter with the design model's linear tyres, Tagne (1): the truth of :func:`simulate`."""
+    return SideslipKalmanFilter(vehicle, 1.0, params, DT, tyres="linear")
 
 
 def run_filter(kf, data, noise_std=(0.0, 0.0, 0.0), seed=1, heading=True):
@@ -106,6 +123,12 @@ def test_transition_is_the_exact_zero_order_hold(name, vx):
     expected_phi, expected_gamma = zoh(dataclasses.replace(vehicle, Cf=1.3 * vehicle.Cf, Cr=0.8 * vehicle.Cr), mu, vx)
     np.testing.assert_allclose(phi, expected_phi, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(gamma, expected_gamma, rtol=1e-12, atol=1e-14 * np.abs(expected_gamma).max())
+    # And the yaw-acceleration gain error c_z = 0.25: the inertia Iz / 1.25.
+    phi, gamma = kf.transition(vx, 0.3, -0.2, 0.25)
+    expected_phi, expected_gamma = zoh(dataclasses.replace(vehicle, Cf=1.3 * vehicle.Cf, Cr=0.8 * vehicle.Cr,
+                                                            Iz=vehicle.Iz / 1.25), mu, vx)
+    np.testing.assert_allclose(phi, expected_phi, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(gamma, expected_gamma, rtol=1e-12, atol=1e-14 * np.abs(expected_gamma).max())
 
 
 @pytest.mark.parametrize("z", [(0.0, 0.0, 0.0, 0.0), (-0.1, -0.009, 0.27, -0.1), (-2.4, 0.5, 0.3, -1.7),
@@ -138,7 +161,7 @@ def test_phi_functions_of_a_non_finite_matrix_are_nan_and_return(z):
 def test_tracks_exactly_without_noise_from_the_true_initial_state(drive):
     """Same model, noise-free measurements, prior = truth: every innovation is zero up to
     rounding, so the estimate is the truth (rounding over 3000 steps: 1e-10)."""
-    kf = SideslipKalmanFilter(SEDAN, 1.0, KalmanParams(), DT)
+    kf = linear_filter(SEDAN)
     t, vx, rho, delta, states = drive
     # The prior is the state at the first sample; the first call only corrects.
     kf.reset(*states[0])
@@ -147,56 +170,74 @@ def test_tracks_exactly_without_noise_from_the_true_initial_state(drive):
 
 
 def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive):
-    """Measurement noise only (the truth has no process noise). The filter's covariance assumes
-    more noise than the truth has, so with seed 1 its variances bound the actual mean squared
-    errors (RMS error over standard deviation 0.64-0.83; over seeds 0-5 at most 1.29, beta
-    with seed 5); the RMS errors are asserted against those bounds and against the numbers
-    measured with seed 1 (beta 0.22 mrad, e_dot 0.0066 m/s; at most 0.34 mrad and 0.0078 m/s
-    over seeds 0-5), with 25 % margin. The former filter (an additive lateral-acceleration
-    bias, white densities 0.03 and 0.1) gave 0.39 mrad and 0.0076 m/s."""
+    """Measurement noise only (the truth has no process noise). The filter's covariance bounds
+    the actual RMS errors of r, e_dot and e (RMS error over standard deviation 0.45-1.05 over
+    seeds 0-5); beta's, whose error follows that of the slowly converging stiffness errors
+    c_f, c_r, c_z, reaches 1.44 of its standard deviation with seed 1 (0.53-1.44 over seeds
+    0-5: few independent samples, and the extended filter's first-order treatment of the
+    products of scales and slips). The RMS errors are asserted against the numbers measured
+    with seed 1 (beta 0.31 mrad, e_dot 0.0041 m/s; at most 0.31 mrad and 0.0052 m/s over
+    seeds 0-5) with 25 % margin; the filter with the densities 0.003, 0.003 and 0.01 and no
+    c_z gave 0.22 mrad and 0.0066 m/s, the one with an additive lateral-acceleration bias
+    0.39 mrad and 0.0076 m/s."""
     params = KalmanParams()
-    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
+    kf = linear_filter(SEDAN, params)
     kf.reset(beta=0.02, yaw_rate=0.05, lateral_error_rate=0.3, lateral_error=0.2)
     estimates, variances = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std,
                                                   params.heading_error_std))
     errors = estimates - drive[4]
     error_rms = rms(errors)
     bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
-    assert np.all(error_rms <= bound)
-    assert error_rms[BETA] < 0.43e-3 and error_rms[E_DOT] < 0.0098
+    assert np.all(error_rms[[R, E_DOT, E]] <= bound[[R, E_DOT, E]])
+    assert error_rms[BETA] < 1.5 * bound[BETA]
+    assert error_rms[BETA] < 0.39e-3 and error_rms[E_DOT] < 0.0052
     assert error_rms[BETA] < 0.1 * np.sqrt(np.mean(drive[4][:, BETA] ** 2))  # 10 % of beta's own RMS
-    # From a 20 mrad prior error: within 2.3 mrad of the truth after 0.2 s (0.77 measured, 1.83
+    # From a 20 mrad prior error: within 2.3 mrad of the truth after 0.2 s (1.35 measured, 1.97
     # at most over seeds 0-5), and within 3 of the filter's standard deviations throughout.
     assert np.abs(errors[20:, BETA]).max() < 2.3e-3
     assert np.all(np.abs(errors[:, BETA]) < 3 * np.sqrt(variances[:, BETA]))
 
 
-def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise():
+@pytest.mark.parametrize("seed", [1, 3])
+def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise(seed):
     """Truth driven by the filter's own process noise, measurements with its measurement noise:
-    the mean squared errors equal the mean variances the filter reports (ratio 1 within the
-    sampling spread of 2800 correlated samples and the extended filter's linearisation in the
-    stiffness errors; measured 0.68-1.33 over seeds 0 and 2-5, 2.19 for beta with seed 1)."""
-    params = KalmanParams()
-    disturbance_std = (params.lateral_accel_density / math.sqrt(DT), params.yaw_accel_density / math.sqrt(DT))
-    data = simulate(SEDAN, 1.0, disturbance_std=disturbance_std, seed=3,
-                    scale_step_std=params.stiffness_scale_density * math.sqrt(DT))
-    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
-    estimates, variances = run_filter(kf, data, (params.yaw_rate_std, params.lateral_error_std,
-                                                 params.heading_error_std))
-    ratio = rms(estimates - data[4]) ** 2 / np.mean(variances[SETTLED:], axis=0)
-    assert np.all((0.7 < ratio) & (ratio < 1.4)), ratio
+    the mean squared errors equal the mean variances the filter reports. With the scales known
+    (their prior and random walk 1e-6: a linear Kalman filter) the ratio is 1 within the
+    sampling spread of 2800 correlated samples (0.57-0.98 measured with seeds 1 and 3). With
+    the scales estimated, r, e_dot and e stay within that spread (0.70-1.08 over seeds 0-5);
+    beta's ratio is 1.78-2.45 over seeds 0-5 (seed 1: 2.45; seed 3: 1.78): the extended
+    filter is overconfident in beta by about 1.4 in standard deviation, from its first-order
+    treatment of the products of the scales and the slips (the former filter, with 0.003,
+    0.003, 0.01 and no c_z: 0.68-1.33, 2.19 with seed 1)."""
+    known = KalmanParams(stiffness_scale_density=1e-6, yaw_gain_scale_density=1e-6,
+                         initial_stiffness_scale_std=1e-6, initial_yaw_gain_scale_std=1e-6)
+    for params, scale_density in ((known, 0.0), (KalmanParams(), KalmanParams().stiffness_scale_density)):
+        disturbance_std = (params.lateral_accel_density / math.sqrt(DT), params.yaw_accel_density / math.sqrt(DT))
+        data = simulate(SEDAN, 1.0, disturbance_std=disturbance_std, seed=seed, scale_step_std=scale_density * math.sqrt(DT))
+        kf = linear_filter(SEDAN, params)
+        estimates, variances = run_filter(kf, data, (params.yaw_rate_std, params.lateral_error_std,
+                                                     params.heading_error_std))
+        ratio = rms(estimates - data[4]) ** 2 / np.mean(variances[SETTLED:], axis=0)
+        if params is known:
+            assert np.all((0.5 < ratio) & (ratio < 1.4)), ratio
+        else:
+            assert np.all((0.6 < ratio[[R, E_DOT, E]]) & (ratio[[R, E_DOT, E]] < 1.4)), ratio
+            assert 1.0 < ratio[BETA] < 3.0, ratio
 
 
 @pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 0.29e-3), ({"Cf": 1.4}, 0.35e-3),
-                                                 ({"m": 1.2}, 1.0e-3)])
+                                                 ({"m": 1.2}, 0.30e-3), ({"m": 1.4}, 0.33e-3),
+                                                 ({"m": 0.6}, 0.65e-3)])
 def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
-    """The paper's robustness case: the filter's model has a 40 % stiffness or 20 % mass error.
-    Bounds: the largest RMS beta error over seeds 0-3 (0.23, 0.28, 0.80 mrad: the stiffness
-    errors c_f, c_r take up a wrong Cf; the filter with an additive bias gave 2.7, 2.3, 1.9
-    and the 4-state one 2.0, 3.1, 2.6) plus 25 %; all stay below 40 % of beta's own RMS (10
-    mrad on this drive)."""
+    """The paper's robustness case: the filter's model has a 40 % stiffness or a 20 % or 40 %
+    mass error. Bounds: the largest RMS beta error over seeds 0-3 (0.26, 0.31, 0.24, 0.27,
+    0.52 mrad: c_f, c_r take up a wrong Cf, and with c_z a wrong mass, which scales both axle
+    forces and, to the yaw acceleration, the inverse inertia; without c_z m 1.2 gave 0.80 mrad,
+    the filter with an additive bias 2.7, 2.3, 1.9, the 4-state one 2.0, 3.1, 2.6) plus 25 %
+    (the former bounds where they still hold); all stay below 40 % of beta's own RMS (10 mrad
+    on this drive)."""
     params = KalmanParams()
-    kf = SideslipKalmanFilter(with_model_error(SEDAN, error), 1.0, params, DT)
+    kf = linear_filter(with_model_error(SEDAN, error), params)
     estimates, _ = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std, params.heading_error_std))
     beta_error = rms(estimates - drive[4])[BETA]
     assert beta_error < beta_rms_max
@@ -205,17 +246,20 @@ def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
 
 def test_without_heading_error_beta_is_still_observable(drive):
     """Yaw rate and lateral error only (the paper's sensors): beta is seen through the tyre
-    model; from a wrong prior the estimate still converges, within the filter's own bound
-    (0.19 mrad measured with seed 1, at most 0.24 over seeds 0-5, plus 25 %; 0.22 with the
-    heading error: see the module docstring)."""
+    model; from a wrong prior the estimate still converges (0.32 mrad with seed 1, 0.13-0.55
+    over seeds 0-5, plus 25 %; with the heading error 0.11-0.29; the filter with the densities
+    0.003, 0.003, 0.01 and no c_z gave 0.19, at most 0.24), within 1.5 of the filter's own
+    bound for beta (within it for r, e_dot and e)."""
     params = KalmanParams()
-    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
+    kf = linear_filter(SEDAN, params)
     kf.reset(beta=0.02)
     estimates, variances = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std, 0.0),
                                       heading=False)
     error_rms = rms(estimates - drive[4])
-    assert np.all(error_rms <= np.sqrt(np.mean(variances[SETTLED:], axis=0)))
-    assert error_rms[BETA] < 0.3e-3
+    bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
+    assert np.all(error_rms[[R, E_DOT, E]] <= bound[[R, E_DOT, E]])
+    assert error_rms[BETA] < 1.5 * bound[BETA]
+    assert error_rms[BETA] < 0.41e-3
 
 
 def test_step_returns_the_estimate_and_its_spread():
@@ -242,7 +286,7 @@ def test_below_min_speed_the_model_is_evaluated_at_min_speed():
 
 @pytest.mark.parametrize("field", ["yaw_rate_std", "lateral_error_std", "heading_error_std",
                                    "lateral_accel_density", "yaw_accel_density", "stiffness_scale_density",
-                                   "min_speed"])
+                                   "yaw_gain_scale_density", "initial_yaw_gain_scale_std", "min_speed"])
 def test_params_are_validated(field):
     with pytest.raises(ConfigError, match=field):
         KalmanParams(**{field: -1.0})
@@ -255,6 +299,8 @@ def test_filter_arguments_are_validated():
         SideslipKalmanFilter(SEDAN, 0.0, KalmanParams(), DT)
     with pytest.raises(ConfigError, match="dt"):
         SideslipKalmanFilter(SEDAN, 1.0, KalmanParams(), 0.0)
+    with pytest.raises(ConfigError, match="tyres 'pacejka' is not allowed; allowed: linear, magic_formula"):
+        SideslipKalmanFilter(SEDAN, 1.0, KalmanParams(), DT, tyres="pacejka")
 
 
 @pytest.mark.parametrize("vx", [10.0, 20.0, 30.0])
@@ -277,3 +323,106 @@ def test_steady_state_covariance_is_the_riccati_solution(vx):
     prior = scipy.linalg.solve_discrete_are(phi.T, H.T, Q, noise)
     posterior = prior - prior @ H.T @ np.linalg.solve(H @ prior @ H.T + noise, H @ prior)
     np.testing.assert_allclose(np.array(kf.covariance)[:4, :4], posterior, rtol=1e-6, atol=1e-14)
+
+
+@pytest.mark.parametrize("alpha", [-0.3, -0.05, 0.0, 0.01, 0.08, 0.4])
+def test_magic_formula_slope_is_the_derivative_of_the_force(alpha):
+    """Against a central difference of evaluator.vehicle.tyres.magic_formula_force (step 1e-6
+    rad: truncation about 1e-12 relative)."""
+    tyre = SEDAN.tyre_front
+    load = static_axle_loads(SEDAN.m, SEDAN.Lf, SEDAN.Lr)[0]
+    B = magic_formula_factor(SEDAN.Cf, load, tyre.C)
+    h = 1e-6
+    numeric = (magic_formula_force(alpha + h, 0.9, load, B, tyre.C, tyre.E)
+               - magic_formula_force(alpha - h, 0.9, load, B, tyre.C, tyre.E)) / (2 * h)
+    assert magic_formula_slope(alpha, 0.9 * load, B, tyre.C, tyre.E) == pytest.approx(numeric, rel=1e-8, abs=1e-3)
+
+
+def nonlinear_drive(vehicle, mu, vx=20.0, duration=12.0):
+    """The design model's states with the Magic Formula axle forces of the vehicle's tyres at
+    its static loads (the front force along the wheel), small-angle slips, constant speed:
+    curvature 0.015 sin(2 pi t/8) (lateral acceleration up to 6 m/s^2, 0.6 of the peak),
+    steer = feed-forward (7) + a PD on the true error + a 0.01 rad, 0.7 Hz excitation, the
+    inputs held over each step at the mean of its end samples; integrated step by step by
+    scipy's solve_ivp (DOP853, rtol 1e-11). Returns t, vx, rho, delta, x."""
+    v, L = vehicle, vehicle.wheelbase
+    loads = static_axle_loads(v.m, v.Lf, v.Lr)
+    n = round(duration / DT)
+    t = DT * np.arange(1, n + 1)
+    rho = 0.015 * np.sin(2 * np.pi * t / 8.0)
+    delta = np.empty(n)
+    states = np.empty((n, 4))
+
+    def rates(_, x, steer, curvature):
+        beta, r = x[BETA], x[R]
+        front = magic_formula_axle_force(steer - beta - v.Lf * r / vx, mu, loads[0], v.Cf, loads[0], v.tyre_front.C,
+                                         v.tyre_front.E) * math.cos(steer)
+        rear = magic_formula_axle_force(-beta + v.Lr * r / vx, mu, loads[1], v.Cr, loads[1], v.tyre_rear.C,
+                                        v.tyre_rear.E)
+        beta_dot = (front + rear) / (v.m * vx) - r
+        return [beta_dot, (v.Lf * front - v.Lr * rear) / v.Iz, vx * (beta_dot + r) - vx**2 * curvature, x[E_DOT]]
+
+    x = np.zeros(4)
+    for k in range(n):
+        feed_forward = (L + v.m * vx**2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
+        delta[k] = feed_forward - 0.04 * x[E] - 0.04 * x[E_DOT] + 0.01 * math.sin(2 * math.pi * 0.7 * t[k])
+        x = scipy.integrate.solve_ivp(rates, (0.0, DT), x, method="DOP853", rtol=1e-11, atol=1e-13,
+                                      args=(held(delta, k), held(rho, k))).y[:, -1]
+        states[k] = x
+    return t, np.full(n, vx), rho, delta, states
+
+
+def test_magic_formula_filter_follows_the_nonlinear_model_it_assumes():
+    """Noise-free measurements of the nonlinear drive, prior = truth: the Magic Formula filter
+    linearises the forces at its estimate over each step, so it tracks the truth up to the
+    curvature of the tyre law over a step (RMS 2.5e-7 rad of beta and 6.5e-6 m/s of e_dot
+    measured, bounds 4 times that); the linear-tyre filter misses the force's fall-off (RMS
+    1.5 mrad and 0.053 m/s, its c_f, c_r, c_z near -0.1 absorbing part of it). With the
+    truth's Cf 20 % lower than the filter's model (a wrong cornering stiffness, the tyre law at
+    (1 + c_f) alpha) c_f converges to -0.2 (-0.19996 measured)."""
+    params = KalmanParams()
+    t, vx, rho, delta, states = data = nonlinear_drive(SEDAN, 1.0)
+    results = {}
+    for tyres in ("magic_formula", "linear"):
+        kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT, tyres=tyres)
+        kf.reset(*states[0])
+        estimates, _ = run_filter(kf, data)
+        results[tyres] = rms(estimates - states)
+    assert results["magic_formula"][BETA] < 1e-6 and results["magic_formula"][E_DOT] < 2.6e-5
+    assert results["linear"][BETA] > 1000 * results["magic_formula"][BETA]
+    softer = dataclasses.replace(SEDAN, Cf=0.8 * SEDAN.Cf)
+    t, vx, rho, delta, states = data = nonlinear_drive(softer, 1.0)
+    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
+    kf.reset(*states[0])
+    run_filter(kf, data)
+    assert kf.scales[0] == pytest.approx(-0.2, abs=1e-3)
+
+
+def test_the_estimate_is_predicted_over_the_sensing_delay():
+    """Exact linear model at a constant speed and curvature, noise-free measurements taken
+    ``delay`` steps late, prior = truth: given the wheel angles since the measurements'
+    instant, the filter's beta and e_dot are those of the truth now (rounding: 1e-10); the
+    filtered state stays at the measurements' instant."""
+    delay, n, vx, curvature = 3, 600, 20.0, 0.004
+    v = SEDAN
+    phi, gamma = zoh(v, 1.0, vx)
+    t = DT * np.arange(1, n + 1)
+    delta = (v.wheelbase + v.understeer_gradient * vx**2) * curvature + 0.01 * np.sin(2 * np.pi * 0.9 * t)
+    states = np.empty((n, 4))
+    x = np.zeros(4)
+    for k in range(n):
+        x = phi @ x + gamma @ np.array([held(delta, k), curvature, 0.0, 0.0])
+        states[k] = x
+    kf = linear_filter(v)
+    kf.reset(*states[0])
+    heading_error = states[:, E_DOT] / vx - states[:, BETA]
+    for k in range(delay, n):
+        old = k - delay
+        if old == 0:
+            kf.step(vx, delta[0], curvature, states[0, R], states[0, E], heading_error[0])
+            continue
+        estimate = kf.step(vx, delta[old], curvature, states[old, R], states[old, E], heading_error[old],
+                           steer_since=delta[old + 1:k + 1])
+        assert estimate.beta == pytest.approx(states[k, BETA], abs=1e-10)
+        assert estimate.lateral_error_rate == pytest.approx(states[k, E_DOT], abs=1e-10)
+        assert kf.state == pytest.approx(tuple(states[old]), abs=1e-10)

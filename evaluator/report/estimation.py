@@ -70,8 +70,10 @@ def estimation_markdown(results: CampaignResults) -> str:
         "truth of the same instant, over the runs that ended ok (the other axes pooled): the mean "
         "of each run's RMS error, and the mean of each run's RMS error over the RMS of the true "
         "signal. `ideal` sensing gives the truth; `noisy` the truth delayed by the sensing delay; "
-        "`estimated` the Kalman filter on the controller's model fed the noisy, delayed yaw rate, "
-        "lateral error and heading error (the paper's set-up). KPIs `rms_sideslip_estimate_error`, "
+        "`estimated` the Kalman filter on the controller's model of the car (its Magic Formula "
+        "tyres) fed the noisy, delayed yaw rate, lateral error and heading error (the paper's "
+        "set-up), its estimate predicted over the delay with the wheel angles since. KPIs "
+        "`rms_sideslip_estimate_error`, "
         "`rms_lateral_error_rate_estimate_error`, `rms_sideslip`, `rms_lateral_error_rate` in "
         "kpis.csv.\n",
         estimation_table(results).markdown(),

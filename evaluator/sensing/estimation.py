@@ -1,74 +1,94 @@
-"""Sideslip and lateral-error-rate estimation: a discrete Kalman filter on the design model.
+"""Sideslip and lateral-error-rate estimation: an extended Kalman filter on the design model.
 
 The paper's set-up (Tagne Section VI): yaw rate and lateral error are measured, the sideslip
 ``beta`` and the lateral-error rate ``e_dot`` are estimated on the bicycle model. The filter's
 state is the design model's ``x = (beta, r, e_dot, e)`` of Tagne (4), its known inputs the
 road-wheel angle ``delta`` and the path's heading rate per metre ``rho`` (its curvature on an
-exact path):
+exact path), with axle forces ``F_f``, ``F_r`` at the slips ``alpha_f = delta - beta - Lf r/Vx``,
+``alpha_r = -beta + Lr r/Vx``:
 
-    beta_dot = a11 beta + a12 r + mu Cf/(m Vx) delta + w_a/Vx                          # Tagne (1)
-    r_dot    = a21 beta + a22 r + mu Lf Cf/Iz delta + w_r                              # Tagne (1)
+    beta_dot = (F_f + F_r)/(m Vx) - r + w_a/Vx                                         # Tagne (1)
+    r_dot    = (1 + c_z) (Lf F_f - Lr F_r)/Iz + w_r                                    # Tagne (1)
     e_ddot   = Vx (beta_dot + r) - Vx^2 rho                                            # Tagne (3)
 
-Process noise: an unmodelled lateral acceleration ``w_a`` [m/s^2] (it enters ``beta_dot`` as
-``w_a/Vx`` and ``e_ddot`` as ``w_a``) and an unmodelled yaw acceleration ``w_r`` [rad/s^2];
-this is where a wrong cornering stiffness or mass shows up. Each is white noise of the given
-density, held over a step, so the per-step variance is ``density^2 / dt``.
+Tyres: the design model's ``F = mu C alpha`` (``tyres="linear"``), or, by default, the Magic
+Formula of :func:`evaluator.vehicle.tyres.magic_formula_force` with the filter's own model
+of the car (the controller's parameters: its ``Cf``, ``Cr``, its mass through the static
+loads, the tyre shapes of its preset), its front force along the wheel: a car's estimator may
+model the tyres it has, and a model error of the controller is still what the filter believes
+(``Cf`` -40 % makes its law 40 % softer). The axle force at the slip ``alpha`` is the law's at
+``(1 + c_f) alpha`` (``(1 + c_r) alpha`` at the rear); ``c_f``, ``c_r`` and ``c_z``, the
+relative error of the yaw-acceleration gain ``1/Iz``, are random-walk states, so the filter
+is an extended Kalman filter, linearised in the slips at its estimate every step: the
+transition of the design model at the tangent stiffnesses, plus the held accelerations by
+which the forces differ from their tangents. A wrong cornering stiffness, whose peak force is
+unchanged, is then exactly a constant ``c``; a wrong mass ``k m`` is ``c_f = c_r = k - 1`` (the
+stiffness per unit of the filter's mass is the law's; its peak per unit mass is unchanged) and
+``c_z = 1/k - 1``. With ``tyres="linear"`` ``c_f``, ``c_r`` scale the stiffnesses.
 
-Axle stiffnesses that the design model gets wrong: two more states, the relative errors
-``c_f``, ``c_r`` of the front and rear axle stiffnesses (the filter's are ``(1 + c_f) mu Cf``
-and ``(1 + c_r) mu Cr``), each a random walk, so the filter is an extended Kalman filter (the
-forces are products of a stiffness and a slip). On the nonlinear plant the design model's
-linear tyres over-estimate the axle forces in a turn (Magic Formula: by 0.13 m/s^2 at 3.6
-m/s^2 in paper_circuit's long turn, 2-4 %, and the residual is 0.091 m/s^2 RMS of the 0.094
-m/s^2 the design model misses there); a model error of the controller (Cf wrong by 40 %)
-looks the same. A residual proportional to the force follows every change of the lateral
-force at once, which an additive bias (the former fifth state ``a_b``, a random walk) can
-only follow at its random walk's pace: with ``a_b`` the filter needed white densities 10 times
-higher, and its e_dot error was 48 % of e_dot's RMS nominally and 71-92 % with Cf wrong by
-40 % (36-37 % with ``c_f``, ``c_r``; see :class:`KalmanParams`). Two scales, not one: with a
-common scale a wrong front stiffness alone drives it off (e_dot error 4.3 times e_dot's RMS
-at Cf -40 %). The path's heading rate is ``Vx rho``, so ``rho`` must be the derivative of the
-path's heading along s: the reference path's curvature is not (the Savitzky-Golay derivative
-against its value, up to 4.7e-4 1/m apart where the curvature changes on paper_circuit, 0.2
-m/s^2 of e_ddot at 20 m/s), so the loop feeds the filter the path's ``heading_rate``
-(:class:`evaluator.road.reference_path.PolylinePath`). On paper_circuit (smc, estimated
-sensing, seed 0) the heading rate took the RMS e_dot error from 62 % to 48 % of e_dot's RMS
-and the stiffness states to 38 % (ii: 64 %, 50 %, 42 %); README, "Estimation".
+Process noise: white lateral and yaw accelerations ``w_a`` [m/s^2] (entering ``beta_dot`` as
+``w_a/Vx`` and ``e_ddot`` as ``w_a``) and ``w_r`` [rad/s^2], held over a step (per-step variance
+``density^2 / dt``), and the random walks of the scales.
+
+Inputs over a step: the callers give the speed, wheel angle and heading rate at the
+measurements' instant; the filter holds over the interval since the previous call the means
+of those samples and the previous ones (the wheel angle lags the command continuously, the
+speed ramps, the heading rate changes along the path), a second-order rule where holding the
+latest sample is first-order and 5 ms early: on paper_circuit (smc, seed 0, the logged truth
+replayed without noise, the filter's state at the measurements' instant) the e_dot error from
+the model alone was 24 % of e_dot's RMS with the latest samples held and 3 % with the means.
+
+Sensing delay: the measurements of a step are the truth ``delay`` steps earlier, so the filtered
+state is of that instant; :func:`kalman_step` also predicts ``beta`` and ``e_dot`` over the
+delay with the wheel angles logged since (the car's steering-angle sensor; speed and heading
+rate held), reusing the step's linearisation. That is what the controller is given.
+
+Findings on paper_circuit (estimated sensing, the nonlinear plant; RMS e_dot error as a share
+of e_dot's RMS, smc seed 0; README, "Estimation"): the design model's curvature as ``rho``
+gave 62 %; the path's heading rate (the derivative of its heading along s: the reference
+path's smoothed curvature is up to 4.7e-4 1/m off it where the curvature changes, 0.2 m/s^2
+of e_ddot at 20 m/s; :class:`evaluator.road.reference_path.PolylinePath`) 48 %; relative
+errors of the linear axle stiffnesses instead of an additive acceleration bias 38 % (the
+linear tyres' Magic-Formula shortfall, 0.091 m/s^2 RMS, then had to be absorbed by process
+noise); the Magic Formula, the interval means, the prediction over the delay and the yaw-gain
+state 27 % (ii 30 %), with the sideslip error 0.27 -> 0.12 mrad. One-step residual of the
+design model against the logged truth, in e_ddot: 0.090 m/s^2 RMS (linear tyres, latest
+samples), 0.010 (Magic Formula, means), 0.006 with the load transfer, which the filter does
+not model (it would need the longitudinal acceleration).
 
 Measurements: yaw rate ``r``, lateral error ``e`` and, when given, the heading error ``psi_e``
 through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
 ``psi_e = e_dot/Vx - beta``. Without the heading error ``beta`` is observable through the
-tyre model only (``e_ddot`` depends on ``beta`` through ``a11``); with it, ``beta`` is also tied
-to ``e_dot`` by kinematics. At the default noise levels that adds little, because ``e_dot``
-itself comes mostly from the 2 cm lateral-error measurement: on the drive of
-``tests/test_estimation.py`` the RMS sideslip error is 0.22 mrad with and 0.19 mrad without the
-heading error (exact model, seed 1); with the heading error 0.23 mrad with Cf -40 % and 0.28
-mrad with Cf +40 % (2.7 and 2.3 mrad with the former additive bias).
+tyre model only; with it, ``beta`` is also tied to ``e_dot`` by kinematics (on paper_circuit
+the e_dot error with the former filter was 63 % without the heading error, 38 % with it).
 
-Discretisation: exact zero-order hold at the current speed, every step. The dynamics of
-``(beta, r)`` are the 2x2 matrix ``M``; ``e_dot`` and ``e`` are its first and second integrals,
-so the transition and input matrices need only ``phi_k(M dt)``, k = 0..3
-(``phi_0 = exp``, ``phi_k(Z) = sum_j Z^j/(j+k)!``). ``phi_3`` is summed by Horner's rule to
-double precision and the others follow from ``phi_k = Z phi_(k+1) + I/k!``. Plain-float code:
-about 12 us per step, 15 us at 1 m/s (``scipy.linalg.expm`` alone takes 17 us on the 8x8 augmented matrix,
-and numpy calls on 4x4 arrays cost about 1 us each). The filter's step is a numba-compiled
-law over float vectors (:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by
-the compiled inner loop alike: about 0.3 us per step there.
+Discretisation: exact zero-order hold at the step's speed. The dynamics of ``(beta, r)`` are
+the 2x2 matrix ``M``; ``e_dot`` and ``e`` are its first and second integrals, so the transition
+and input matrices need only ``phi_k(M dt)``, k = 0..3 (``phi_0 = exp``,
+``phi_k(Z) = sum_j Z^j/(j+k)!``). ``phi_3`` is summed by Horner's rule to double precision and
+the others follow from ``phi_k = Z phi_(k+1) + I/k!`` (``scipy.linalg.expm`` alone takes 17 us
+on the 8x8 augmented matrix). The filter's step is a numba-compiled law over float vectors
+(:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by the compiled inner loop
+alike: about 0.9 us per step there with two delay steps (0.6 us for the former 6-state
+filter with linear tyres, same process, load 2.7).
 Below ``min_speed`` the model is evaluated at ``min_speed`` (it is singular at ``Vx = 0``).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
 
 from evaluator.analysis.transfer import BETA, E, E_DOT, R
+from evaluator.errors import ConfigError
 from evaluator.validation import require_friction, require_positive
 from evaluator.vehicle.params import VehicleParams
+from evaluator.vehicle.plants import static_axle_loads
+from evaluator.vehicle.tyres import magic_formula_factor, magic_formula_force
 
 _ROUNDING = 2.0**-56
 """Truncation target of the phi_3 Taylor series, relative to its leading term 1/6."""
@@ -84,38 +104,46 @@ class KalmanParams:
     lateral_error_std : lateral-error measurement noise [m] (lane camera or RTK GNSS and map).
     heading_error_std : heading-error measurement noise [rad] (about 0.3 deg).
     lateral_accel_density : density of the white lateral acceleration ``w_a``
-        [m s^-2 Hz^-1/2] (0.3 m/s^2 per sample at 100 Hz with the default 0.03).
+        [m s^-2 Hz^-1/2] (0.01 m/s^2 per sample at 100 Hz with the default 0.001).
     yaw_accel_density : density of the white yaw acceleration ``w_r`` [rad s^-2 Hz^-1/2].
     stiffness_scale_density : density of the random walk of each relative axle-stiffness error
-        ``c_f``, ``c_r`` [s^-1/2] (0.1 % per sample at 100 Hz with the default 0.01).
+        ``c_f``, ``c_r`` [s^-1/2] (0.01 % per sample at 100 Hz with the default 0.001).
+    yaw_gain_scale_density : density of the random walk of the relative error ``c_z`` of the
+        yaw-acceleration gain ``1/Iz`` [s^-1/2].
     initial_beta_std, initial_yaw_rate_std, initial_lateral_error_rate_std,
-    initial_lateral_error_std, initial_stiffness_scale_std : standard deviations of the prior
-        [rad, rad/s, m/s, m, -].
+    initial_lateral_error_std, initial_stiffness_scale_std, initial_yaw_gain_scale_std :
+        standard deviations of the prior [rad, rad/s, m/s, m, -, -].
     min_speed : speed at which the model is evaluated below it [m/s].
 
     Notes
     -----
-    The densities were chosen on paper_circuit (smc, the nonlinear plant, the sensors' default
-    noise and 20 ms delay, the filter replayed on the logged truth with the path's heading
-    rate; RMS e_dot error as a share of e_dot's RMS, nominal / Cf -40 % / Cf +40 % / m +40 % in
-    the filter's model): 0.36 / 0.36 / 0.37 / 0.66 with the defaults (sideslip error 0.28 /
-    0.27 / 0.27 / 1.1 mrad), 0.41 / 0.42 / 0.42 / 0.57 with 0.01 for ``w_a`` and ``w_r``; the
-    former filter with an additive lateral-acceleration bias (densities 0.03, 0.1, bias 0.1)
-    gave 0.48 / 0.92 / 0.71 / 1.06 (0.45 / 0.84 / 0.94 / 0.89 mrad), and a single stiffness
-    scale for both axles diverges when only Cf is wrong (4.3 at Cf -40 %).
+    The densities were chosen on paper_circuit in closed loop (smc and ii, seeds 0-2, the
+    nonlinear plant, the sensors' default noise and 20 ms delay, the Magic Formula filter;
+    range of the RMS e_dot error as a share of e_dot's RMS, nominal / Cf -40 % / Cf +40 % /
+    m -40 % / m +40 % in the controller's and filter's model): 27-31 / 26-33 / 20-22 / 14-21 /
+    27-34 % with the defaults (sideslip error 0.09-0.12 / 0.14-0.27 / 0.09-0.12 / 0.19-0.24 /
+    0.18-0.33 mrad); 26-32 / 27-34 / 18-23 / 13-21 / 30-38 % with 0.001 for ``w_r``; 30-37 /
+    29-35 / 23-26 / 16-23 / 30-38 % with 0.003 for the stiffness scales (slower scales track a
+    wrong Cf worse, faster ones let noise in); 31-38 / 29-34 / 25-27 / 17-23 / 29-34 % with
+    0.003 for every density. The yaw-gain state takes up a wrong mass: without it (and with the
+    Magic Formula scaling the force instead of the slip) m +40 % gave 38-57 %. The former
+    linear-tyre filter (densities 0.003, 0.003, 0.01, no ``c_z``) gave 35-42 / 33-38 / 28-32 /
+    36-42 / 57-68 % (sideslip 0.26-0.33 / 0.24-0.78 / 0.21-0.38 / 1.1-1.6 / 1.2-3.7 mrad).
     """
 
     yaw_rate_std: float = 0.005
     lateral_error_std: float = 0.02
     heading_error_std: float = 0.005
-    lateral_accel_density: float = 0.003
-    yaw_accel_density: float = 0.003
-    stiffness_scale_density: float = 0.01
+    lateral_accel_density: float = 0.001
+    yaw_accel_density: float = 0.002
+    stiffness_scale_density: float = 0.001
+    yaw_gain_scale_density: float = 0.001
     initial_beta_std: float = 0.02
     initial_yaw_rate_std: float = 0.05
     initial_lateral_error_rate_std: float = 0.5
     initial_lateral_error_std: float = 0.5
     initial_stiffness_scale_std: float = 0.3
+    initial_yaw_gain_scale_std: float = 0.3
     min_speed: float = 1.0
 
     def __post_init__(self) -> None:
@@ -124,8 +152,10 @@ class KalmanParams:
 
 @dataclass(frozen=True)
 class StateEstimate:
-    """Filtered design-model state: beta [rad], yaw_rate [rad/s], lateral_error_rate [m/s],
-    lateral_error [m], and the standard deviations of beta [rad] and e_dot [m/s]."""
+    """Design-model state: beta [rad] and lateral_error_rate [m/s] predicted to now (over the
+    sensing delay; filtered when there is none), the filtered yaw_rate [rad/s] and
+    lateral_error [m] at the measurements' instant, and the standard deviations of the filtered
+    beta [rad] and e_dot [m/s]."""
 
     beta: float
     yaw_rate: float
@@ -176,28 +206,38 @@ def _phi_down(z00: float, z01: float, z10: float, z11: float, phi: tuple[float, 
 
 # Indices of the filter's constant vector (:meth:`SideslipKalmanFilter.constants`).
 (K_CF_M, K_CR_M, K_CF_IZ, K_CR_IZ, K_LF, K_LR, K_ACCEL_VAR, K_YAW_ACCEL_VAR, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR,
- K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR, K_SCALE_VAR) = range(14)
-CONSTANTS_SIZE = 14
-FRONT_SCALE, REAR_SCALE = 4, 5
-"""Indices of the relative errors ``c_f``, ``c_r`` of the axle stiffnesses in the filter state."""
-STATE_SIZE = 6
-"""Filter states: the design model's BETA, R, E_DOT, E, then FRONT_SCALE and REAR_SCALE."""
+ K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR, K_SCALE_VAR, K_YAW_GAIN_VAR, K_M_IZ, K_MAGIC, K_PEAK_F, K_B_F, K_C_F,
+ K_E_F, K_PEAK_R, K_B_R, K_C_R, K_E_R) = range(25)
+CONSTANTS_SIZE = 25
+FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE = 4, 5, 6
+"""Indices of the relative errors ``c_f``, ``c_r`` of the axle forces and ``c_z`` of the
+yaw-acceleration gain ``1/Iz`` in the filter state."""
+STATE_SIZE = 7
+"""Filter states: the design model's BETA, R, E_DOT, E, then FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE."""
+HELD_SPEED, HELD_STEER, HELD_HEADING_RATE = 7, 8, 9
+"""Indices of the inputs of the previous call in the state vector (not filter states)."""
+X_SIZE = 10
+"""Length of the state vector: the STATE_SIZE filter states, then the previous call's inputs."""
 COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
 """The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
+TYRE_MODELS = ("linear", "magic_formula")
+"""The filter's axle force laws: the design model's, Tagne (1), or the Magic Formula."""
 
 
 @njit(cache=True)
-def transition(k: np.ndarray, vx: float, front_scale: float = 0.0, rear_scale: float = 0.0):
+def transition(k: np.ndarray, vx: float, front_scale: float = 0.0, rear_scale: float = 0.0,
+               yaw_gain_scale: float = 0.0):
     """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s] for the
     constants ``k``, with the axle stiffnesses ``(1 + front_scale) mu Cf`` and ``(1 +
-    rear_scale) mu Cr``. ``Phi`` is 4x4; ``Gamma`` is 4x4 with the columns ``delta`` [rad],
-    ``rho`` [1/m], ``w_a`` [m/s^2] and ``w_r`` [rad/s^2], each held over the step (row-major
-    tuples)."""
+    rear_scale) mu Cr`` and the yaw-acceleration gain ``(1 + yaw_gain_scale)/Iz``. ``Phi`` is
+    4x4; ``Gamma`` is 4x4 with the columns ``delta`` [rad], ``rho`` [1/m], ``w_a`` [m/s^2] and
+    ``w_r`` [rad/s^2], each held over the step (row-major tuples)."""
     dt = k[K_DT]
     inv_vx = 1.0 / vx
     lf, lr = k[K_LF], k[K_LR]
     cf_m, cr_m = (1.0 + front_scale) * k[K_CF_M], (1.0 + rear_scale) * k[K_CR_M]
-    cf_iz, cr_iz = (1.0 + front_scale) * k[K_CF_IZ], (1.0 + rear_scale) * k[K_CR_IZ]
+    cf_iz = (1.0 + front_scale) * (1.0 + yaw_gain_scale) * k[K_CF_IZ]
+    cr_iz = (1.0 + rear_scale) * (1.0 + yaw_gain_scale) * k[K_CR_IZ]
     a11 = -(cf_m + cr_m) * inv_vx  # Tagne (1)
     a12 = -1.0 - (lf * cf_m - lr * cr_m) * inv_vx**2
     a21 = -(lf * cf_iz - lr * cr_iz)
@@ -228,33 +268,90 @@ def transition(k: np.ndarray, vx: float, front_scale: float = 0.0, rear_scale: f
 
 
 @njit(cache=True)
-def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float) -> None:
-    """Time update in place (an extended Kalman filter): ``x = Phi x + Gamma u`` at the
-    stiffnesses of the current ``c_f``, ``c_r``, which are held; ``P = F P F^T + Gamma_w Q
-    Gamma_w^T`` plus the random-walk steps ``K_SCALE_VAR`` of ``c_f`` and ``c_r``. ``F`` is
-    ``Phi`` with the columns of ``c_f`` and ``c_r``: the axle forces of the design model at the
-    estimate [per unit of c], held over the step, through the ``w_a`` and ``w_r`` columns."""
-    phi, gamma = transition(k, vx, x[FRONT_SCALE], x[REAR_SCALE])
-    n = STATE_SIZE
+def magic_formula_slope(alpha: float, peak: float, B: float, C: float, E: float) -> float:
+    """``d/d(alpha)`` of ``peak sin(C atan(B a - E (B a - atan(B a))))``, the law of
+    :func:`evaluator.vehicle.tyres.magic_formula_force` with ``peak = mu Fz`` [unit of peak per rad]."""
+    Ba = B * alpha
+    shape = Ba - E * (Ba - math.atan(Ba))
+    return peak * math.cos(C * math.atan(shape)) * C / (1.0 + shape * shape) * B * (1.0 - E + E / (1.0 + Ba * Ba))
+
+
+@njit(cache=True)
+def axle_acceleration(k: np.ndarray, alpha: float, rear: bool) -> tuple[float, float]:
+    """The filter's axle lateral force per unit of its mass [m/s^2] at the slip ``alpha``
+    [rad] and its slope [m/s^2 per rad]: ``mu C alpha / m`` (Tagne (1)) or the Magic Formula
+    with the same slope at zero slip and the peak ``mu Fz0 / m``."""
+    if k[K_MAGIC] == 0.0:
+        slope = k[K_CR_M] if rear else k[K_CF_M]
+        return slope * alpha, slope
+    if rear:
+        peak, B, C, E = k[K_PEAK_R], k[K_B_R], k[K_C_R], k[K_E_R]
+    else:
+        peak, B, C, E = k[K_PEAK_F], k[K_B_F], k[K_C_F], k[K_E_F]
+    return magic_formula_force(alpha, 1.0, peak, B, C, E), magic_formula_slope(alpha, peak, B, C, E)
+
+
+@njit(cache=True)
+def linearised(k: np.ndarray, x: np.ndarray, vx: float, delta: float):
+    """The model over one step at the estimate ``x``, speed ``vx`` [m/s] and wheel angle
+    ``delta`` [rad], linearised in the slips (an extended Kalman filter): ``(Phi, Gamma)`` of
+    :func:`transition` at the tangent stiffnesses, the held lateral and yaw accelerations
+    ``(u_a, u_r)`` [m/s^2, rad/s^2] by which the axle forces differ from their tangents through
+    the origin, and the columns of ``c_f``, ``c_r``, ``c_z`` as ``(lateral, yaw)``
+    accelerations per unit (to be mapped through the ``w_a``, ``w_r`` columns of ``Gamma``).
+
+    The axle force at the slip ``alpha`` is the tyre law's at ``(1 + c) alpha``: a wrong
+    cornering stiffness, whose peak force is unchanged, is ``c``."""
     lf, lr = k[K_LF], k[K_LR]
     front_slip = delta - x[BETA] - lf * x[R] / vx  # Tagne (1): alpha_f, alpha_r
     rear_slip = -x[BETA] + lr * x[R] / vx
-    accel_f, accel_r = k[K_CF_M] * front_slip, k[K_CR_M] * rear_slip  # d(lateral acceleration)/dc
-    yaw_f, yaw_r = lf * k[K_CF_IZ] * front_slip, -lr * k[K_CR_IZ] * rear_slip  # d(yaw acceleration)/dc
+    gf, gr, gz = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE]
+    front, front_slope = axle_acceleration(k, gf * front_slip, False)
+    rear, rear_slope = axle_acceleration(k, gr * rear_slip, True)
+    if k[K_MAGIC] != 0.0:  # the plant's front force acts along the wheel
+        projection = math.cos(delta)
+        front, front_slope = front * projection, front_slope * projection
+    phi, gamma = transition(k, vx, gf * front_slope / k[K_CF_M] - 1.0, gr * rear_slope / k[K_CR_M] - 1.0,
+                            x[YAW_GAIN_SCALE])
+    front_offset = front - gf * front_slope * front_slip
+    rear_offset = rear - gr * rear_slope * rear_slip
+    m_iz = k[K_M_IZ]
+    held = (front_offset + rear_offset, gz * m_iz * (lf * front_offset - lr * rear_offset))
+    front_column, rear_column = front_slope * front_slip, rear_slope * rear_slip
+    columns = ((front_column, gz * m_iz * lf * front_column), (rear_column, -gz * m_iz * lr * rear_column),
+               (0.0, m_iz * (lf * front - lr * rear)))
+    return phi, gamma, held, columns
+
+
+@njit(cache=True)
+def propagate(x: np.ndarray, phi, gamma, held: tuple[float, float], delta: float, rho: float) -> None:
+    """``x[:4] = Phi x[:4] + Gamma (delta, rho, u_a, u_r)`` in place (:func:`linearised`)."""
+    old = x[:4].copy()
+    for i in range(4):
+        value = gamma[i][0] * delta + gamma[i][1] * rho + gamma[i][2] * held[0] + gamma[i][3] * held[1]
+        for j in range(4):
+            value += phi[i][j] * old[j]
+        x[i] = value
+
+
+@njit(cache=True)
+def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float):
+    """Time update in place over one step with the held speed ``vx`` [m/s], wheel angle
+    ``delta`` [rad] and heading rate ``rho`` [1/m]: ``x`` through :func:`linearised` at the
+    prior estimate, the scales held; ``P = F P F^T + Gamma_w Q Gamma_w^T`` plus the random-walk
+    steps of ``c_f``, ``c_r`` (``K_SCALE_VAR``) and ``c_z`` (``K_YAW_GAIN_VAR``). ``F`` is
+    ``Phi`` with the columns of the scales. Returns the linearisation ``(Phi, Gamma, held)``."""
+    phi, gamma, held, columns = linearised(k, x, vx, delta)
+    n = STATE_SIZE
     F = np.zeros((n, n))
     for i in range(4):
         for j in range(4):
             F[i, j] = phi[i][j]
-        F[i, FRONT_SCALE] = gamma[i][2] * accel_f + gamma[i][3] * yaw_f
-        F[i, REAR_SCALE] = gamma[i][2] * accel_r + gamma[i][3] * yaw_r
-    F[FRONT_SCALE, FRONT_SCALE] = 1.0
-    F[REAR_SCALE, REAR_SCALE] = 1.0
-    old = x[:4].copy()
-    for i in range(4):
-        value = gamma[i][0] * delta + gamma[i][1] * rho
-        for j in range(4):
-            value += phi[i][j] * old[j]
-        x[i] = value
+        for c in range(3):
+            F[i, FRONT_SCALE + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
+    for c in range(FRONT_SCALE, n):
+        F[c, c] = 1.0
+    propagate(x, phi, gamma, held, delta, rho)
     T = np.zeros((n, n))  # F P
     for i in range(n):
         for j in range(n):
@@ -274,11 +371,13 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
             P[j * n + i] = value
     P[FRONT_SCALE * n + FRONT_SCALE] += k[K_SCALE_VAR]
     P[REAR_SCALE * n + REAR_SCALE] += k[K_SCALE_VAR]
+    P[YAW_GAIN_SCALE * n + YAW_GAIN_SCALE] += k[K_YAW_GAIN_VAR]
+    return phi, gamma, held
 
 
 @njit(cache=True)
-def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float], measured: float,
-            variance: float) -> None:
+def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float, float],
+            measured: float, variance: float) -> None:
     """Scalar measurement update in place with the row ``h`` [STATE_SIZE]."""
     n = STATE_SIZE
     ph = np.zeros(n)
@@ -305,40 +404,60 @@ def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, f
 @njit(cache=True)
 def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: float, delta: float, rho: float,
                 yaw_rate_meas: float, lateral_error_meas: float, heading_error_meas: float,
-                use_heading: bool) -> None:
+                use_heading: bool, steer_since: np.ndarray) -> tuple[float, float]:
     """One step in place (see :meth:`SideslipKalmanFilter.step`): predict over the last
-    interval when ``started``, then correct with the yaw rate, the lateral error and, with
-    ``use_heading``, the heading error."""
-    vx = max(vx, k[K_MIN_SPEED])
+    interval when ``started`` with the means of the previous call's inputs and these, then
+    correct with the yaw rate, the lateral error and, with ``use_heading``, the heading error;
+    remember the inputs. Returns ``(beta, e_dot)`` predicted from the filtered state over the
+    samples ``steer_since`` [rad] of the wheel angle taken after the measurements' instant
+    (the sensing delay), the speed and heading rate held; the filtered ones when there are none."""
     if started:
-        predict(k, x, P, vx, delta, rho)
-    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
-    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
+        phi, gamma, held = predict(k, x, P, max(0.5 * (x[HELD_SPEED] + vx), k[K_MIN_SPEED]),
+                                   0.5 * (x[HELD_STEER] + delta), 0.5 * (x[HELD_HEADING_RATE] + rho))
+    x[HELD_SPEED], x[HELD_STEER], x[HELD_HEADING_RATE] = vx, delta, rho
+    vx = max(vx, k[K_MIN_SPEED])
+    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
+    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
     if use_heading:
         # psi_e = e_dot/vx - beta (small angles).
-        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
+        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
+    if not started or len(steer_since) == 0:
+        return x[BETA], x[E_DOT]
+    # The linearisation of the step just predicted, reused over the delay (a few steps).
+    ahead = x[:4].copy()
+    previous = delta
+    for sample in steer_since:
+        propagate(ahead, phi, gamma, held, 0.5 * (previous + sample), rho)
+        previous = sample
+    return ahead[BETA], ahead[E_DOT]
 
 
 class SideslipKalmanFilter:
-    """Kalman filter of ``(beta, r, e_dot, e)`` on the design model, Tagne (1)-(4).
+    """Kalman filter of ``(beta, r, e_dot, e)`` on the design model, Tagne (1)-(4), with the
+    axle forces of ``tyres`` (one of TYRE_MODELS).
 
     Parameters
     ----------
     vehicle, mu : the filter's model of the car and the friction it assumes.
     params : noise model.
     dt : time between calls [s].
+    tyres : ``magic_formula`` (the vehicle's tyre shapes; the default) or ``linear``.
 
-    Each :meth:`step` first predicts over the interval since the previous call with the speed,
-    wheel angle and curvature it is given (held over that interval), then corrects with the
-    measurements taken at its end. The first call after :meth:`reset` only corrects: the prior
-    is the estimate at that first sample. The state ``x`` [STATE_SIZE], the covariance ``P``
-    [COVARIANCE_SIZE, row-major] and ``started`` [1] are vectors that :func:`kalman_step` updates.
+    Each :meth:`step` first predicts over the interval since the previous call with the means
+    of the speed, wheel angle and heading rate given at the previous call and at this one (the
+    samples at the interval's ends), then corrects with the measurements taken at its end. The
+    first call after :meth:`reset` only corrects: the prior is the estimate at that first
+    sample. The state vector ``x`` [X_SIZE], the covariance ``P`` [COVARIANCE_SIZE, row-major]
+    and ``started`` [1] are vectors that :func:`kalman_step` updates.
     """
 
-    def __init__(self, vehicle: VehicleParams, mu: float, params: KalmanParams, dt: float) -> None:
+    def __init__(self, vehicle: VehicleParams, mu: float, params: KalmanParams, dt: float,
+                 tyres: str = "magic_formula") -> None:
         require_friction("Kalman filter", mu=mu)
         require_positive("Kalman filter", dt=dt)
-        self.vehicle, self.mu, self.params, self.dt = vehicle, mu, params, dt
+        if tyres not in TYRE_MODELS:
+            raise ConfigError(f"Kalman filter: tyres {tyres!r} is not allowed; allowed: {', '.join(TYRE_MODELS)}")
+        self.vehicle, self.mu, self.params, self.dt, self.tyres = vehicle, mu, params, dt, tyres
         v = vehicle
         k = np.empty(CONSTANTS_SIZE)
         k[K_CF_M], k[K_CR_M] = mu * v.Cf / v.m, mu * v.Cr / v.m  # lateral acceleration per rad of slip
@@ -351,65 +470,84 @@ class SideslipKalmanFilter:
         k[K_LATERAL_ERROR_VAR] = params.lateral_error_std**2
         k[K_HEADING_ERROR_VAR] = params.heading_error_std**2
         k[K_SCALE_VAR] = params.stiffness_scale_density**2 * dt
+        k[K_YAW_GAIN_VAR] = params.yaw_gain_scale_density**2 * dt
+        k[K_M_IZ] = v.m / v.Iz
+        # The Magic Formula of evaluator.vehicle.tyres at the static loads of the filter's mass,
+        # per unit of that mass: the peak mu Fz0 / m [m/s^2], the slope at zero slip mu C / m.
+        k[K_MAGIC] = 1.0 if tyres == "magic_formula" else 0.0
+        loads = static_axle_loads(v.m, v.Lf, v.Lr)
+        for (peak, b, c, e), load, stiffness, shape in ((K_PEAK_F, K_B_F, K_C_F, K_E_F), loads[0], v.Cf, v.tyre_front), (
+                (K_PEAK_R, K_B_R, K_C_R, K_E_R), loads[1], v.Cr, v.tyre_rear):
+            k[peak], k[b], k[c], k[e] = mu * load / v.m, magic_formula_factor(stiffness, load, shape.C), shape.C, shape.E
         self.constants = k
-        self.x = np.zeros(STATE_SIZE)
+        self.x = np.zeros(X_SIZE)
         self.P = np.zeros(COVARIANCE_SIZE)
         self.started = np.zeros(1, dtype=np.bool_)
         self.reset()
 
     def reset(self, beta: float = 0.0, yaw_rate: float = 0.0, lateral_error_rate: float = 0.0,
-              lateral_error: float = 0.0, front_scale: float = 0.0, rear_scale: float = 0.0) -> None:
-        """Set the prior to the given state [rad, rad/s, m/s, m, -, -] with the params' spread."""
+              lateral_error: float = 0.0, front_scale: float = 0.0, rear_scale: float = 0.0,
+              yaw_gain_scale: float = 0.0) -> None:
+        """Set the prior to the given state [rad, rad/s, m/s, m, -, -, -] with the params' spread."""
         p = self.params
-        self.x[:] = (beta, yaw_rate, lateral_error_rate, lateral_error, front_scale, rear_scale)
+        self.x[:] = 0.0
+        self.x[:STATE_SIZE] = (beta, yaw_rate, lateral_error_rate, lateral_error, front_scale, rear_scale,
+                               yaw_gain_scale)
         spread = np.array([p.initial_beta_std, p.initial_yaw_rate_std, p.initial_lateral_error_rate_std,
-                           p.initial_lateral_error_std, p.initial_stiffness_scale_std, p.initial_stiffness_scale_std])
+                           p.initial_lateral_error_std, p.initial_stiffness_scale_std, p.initial_stiffness_scale_std,
+                           p.initial_yaw_gain_scale_std])
         self.P[:] = np.diag(spread**2).ravel()
         self.started[0] = False
 
     @property
     def state(self) -> tuple[float, float, float, float]:
-        """Current estimate ``(beta, r, e_dot, e)``."""
+        """Current filtered estimate ``(beta, r, e_dot, e)`` (at the measurements' instant)."""
         return tuple(self.x[:FRONT_SCALE].tolist())
 
     @property
-    def stiffness_scales(self) -> tuple[float, float]:
-        """Current estimates of the relative axle-stiffness errors ``(c_f, c_r)`` [-]: the
-        filter's axle stiffnesses are ``(1 + c_f) mu Cf`` and ``(1 + c_r) mu Cr``."""
-        return float(self.x[FRONT_SCALE]), float(self.x[REAR_SCALE])
+    def scales(self) -> tuple[float, float, float]:
+        """Current estimates of the relative errors ``(c_f, c_r, c_z)`` [-]: the filter's axle
+        forces are ``1 + c_f`` and ``1 + c_r`` times its tyre law's, its yaw-acceleration gain
+        ``(1 + c_z)/Iz``."""
+        return float(self.x[FRONT_SCALE]), float(self.x[REAR_SCALE]), float(self.x[YAW_GAIN_SCALE])
 
     @property
     def covariance(self) -> tuple[tuple[float, ...], ...]:
         """Current error covariance, STATE_SIZE x STATE_SIZE in the state order
-        ``BETA, R, E_DOT, E, FRONT_SCALE, REAR_SCALE``."""
+        ``BETA, R, E_DOT, E, FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE``."""
         return tuple(tuple(row) for row in self.P.reshape(STATE_SIZE, STATE_SIZE).tolist())
 
     def step(self, vx: float, delta: float, rho: float, yaw_rate_meas: float,
-             lateral_error_meas: float, heading_error_meas: float | None = None) -> StateEstimate:
+             lateral_error_meas: float, heading_error_meas: float | None = None,
+             steer_since: Sequence[float] = ()) -> StateEstimate:
         """Predict over the last interval and correct with this sample's measurements.
 
         Parameters
         ----------
-        vx : longitudinal speed [m/s] over the interval.
-        delta : road-wheel angle [rad] over the interval.
-        rho : the path's heading rate d(heading)/ds [1/m] over the interval (its curvature on an
-            exact path).
+        vx : longitudinal speed [m/s] at the measurements' instant.
+        delta : road-wheel angle [rad] at that instant.
+        rho : the path's heading rate d(heading)/ds [1/m] there (its curvature on an exact path).
         yaw_rate_meas : measured yaw rate [rad/s].
         lateral_error_meas : measured lateral error at the centre of gravity [m].
         heading_error_meas : measured heading error [rad], or None when not measured.
+        steer_since : the road-wheel angles [rad] at the samples after that instant, up to now
+            (one per step of the sensing delay): ``beta`` and ``lateral_error_rate`` of the
+            result are then predicted to now.
         """
         use_heading = heading_error_meas is not None
-        kalman_step(self.constants, self.x, self.P, bool(self.started[0]), float(vx), float(delta), float(rho),
-                    float(yaw_rate_meas), float(lateral_error_meas),
-                    float(heading_error_meas) if use_heading else 0.0, use_heading)
+        beta, lateral_error_rate = kalman_step(
+            self.constants, self.x, self.P, bool(self.started[0]), float(vx), float(delta), float(rho),
+            float(yaw_rate_meas), float(lateral_error_meas), float(heading_error_meas) if use_heading else 0.0,
+            use_heading, np.asarray(steer_since, dtype=np.float64))
         self.started[0] = True
         x, P = self.x, self.P
         n = STATE_SIZE
-        return StateEstimate(float(x[BETA]), float(x[R]), float(x[E_DOT]), float(x[E]),
+        return StateEstimate(float(beta), float(x[R]), float(lateral_error_rate), float(x[E]),
                              math.sqrt(P[BETA * n + BETA]), math.sqrt(P[E_DOT * n + E_DOT]))
 
-    def transition(self, vx: float, front_scale: float = 0.0,
-                   rear_scale: float = 0.0) -> tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]:
-        """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s] with the
-        relative stiffness errors ``front_scale``, ``rear_scale`` (:func:`transition`)."""
-        return transition(self.constants, float(vx), float(front_scale), float(rear_scale))
+    def transition(self, vx: float, front_scale: float = 0.0, rear_scale: float = 0.0,
+                   yaw_gain_scale: float = 0.0) -> tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]:
+        """Exact zero-order-hold ``(Phi, Gamma)`` over ``dt`` at speed ``vx`` [m/s] of the
+        design model with the relative stiffness errors ``front_scale``, ``rear_scale`` and
+        yaw-gain error ``yaw_gain_scale`` (:func:`transition`)."""
+        return transition(self.constants, float(vx), float(front_scale), float(rear_scale), float(yaw_gain_scale))

@@ -57,9 +57,11 @@ class Sensors:
 
     The delay is a whole number of controller steps (a ConfigError otherwise); until the buffer
     is full the first sample is repeated. The estimator's inputs (steer, the path's heading rate) are delayed
-    with the measurements, so that they belong to the same instant. ``estimator`` (used in mode ``estimated``) is a
+    with the measurements, so that they belong to the same instant; the estimator also gets the
+    wheel angles since that instant, to predict its estimate over the delay. ``estimator`` (used in mode ``estimated``) is a
     :class:`evaluator.sensing.estimation.SideslipKalmanFilter` or anything with its ``reset()``
-    and ``step(...)`` returning an object with ``beta`` and ``lateral_error_rate``.
+    and ``step(...)`` (the arguments of :meth:`~evaluator.sensing.estimation.SideslipKalmanFilter.step`)
+    returning an object with ``beta`` and ``lateral_error_rate``.
     """
 
     def __init__(self, mode: str, noise: SensorNoise, rng: np.random.Generator, dt: float,
@@ -107,6 +109,7 @@ class Sensors:
         else:
             self._buffer.append(sample)
         old, old_steer, old_heading_rate = self._buffer[0]
+        steer_since = [steer for _, steer, _ in list(self._buffer)[1:]]
         n, draw = self.noise_vector, self.draw(1)[0]
         yaw_rate = noisy_value(old.yaw_rate, n[4], n[0], draw[0])
         lateral_error = noisy_value(old.lateral_error, n[5], n[1], draw[1])
@@ -115,7 +118,8 @@ class Sensors:
         if self.mode == "noisy":
             beta, lateral_error_rate = old.beta, old.lateral_error_rate
         else:
-            estimate = self.estimator.step(vx, old_steer, old_heading_rate, yaw_rate, lateral_error, heading_error)
+            estimate = self.estimator.step(vx, old_steer, old_heading_rate, yaw_rate, lateral_error, heading_error,
+                                           steer_since)
             beta, lateral_error_rate = estimate.beta, estimate.lateral_error_rate
         return Measurement(truth.t, vx, yaw_rate, beta, lateral_error, lateral_error_rate, heading_error)
 
