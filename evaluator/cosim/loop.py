@@ -33,7 +33,7 @@ from evaluator.cosim.frames import cg_to_front_bumper
 from evaluator.cosim.session import SumoSession
 from evaluator.ego import EgoVehicle, InitialCondition, Limits, sync_vector
 from evaluator.errors import EvaluatorError
-from evaluator.road.lane_departure import LaneDeparture
+from evaluator.road.lane_departure import LaneDeparture, departure_of_pose
 from evaluator.run_setup import ControlSetup
 from evaluator.scenario.scenario import FrictionProfile
 from evaluator.speed import SpeedProfile
@@ -153,11 +153,11 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         observation = session.step(ego.vx)
         k = 0
         columns, sync = np.empty(len(COSIM_COLUMNS)), sync_vector(limits)
-        cg_to_front = config.vehicle.cg_to_front_bumper
+        cg_to_front, departure_arguments = config.vehicle.cg_to_front_bumper, departure.pose_arguments(path)
         while True:
             sync_columns(ego.x, ego.state, cg_to_front, observation.x, observation.y, observation.speed,
                          observation.gap_leader, observation.leader_speed, observation.gap_follower,
-                         observation.collision, bool(observation.lane_id), departure.of(ego, path), columns, sync)
+                         observation.collision, bool(observation.lane_id), columns, sync, *departure_arguments)
             first_row = ego.rows
             result = ego.run_synced(k, sumo_every, tick, n_ticks, sync)
             if len(cosim_log) < len(ego.log):
@@ -223,14 +223,18 @@ def _ending(result, ego: EgoVehicle, observation, sumo_residual: float, config: 
 @njit(cache=True)
 def sync_columns(plant: np.ndarray, ego: np.ndarray, cg_to_front: float, sumo_x: float, sumo_y: float,
                  sumo_speed: float, gap_leader: float, leader_speed: float, gap_follower: float, collision: bool,
-                 on_lane: bool, departure: bool, columns: np.ndarray, sync: np.ndarray) -> None:
+                 on_lane: bool, columns: np.ndarray, sync: np.ndarray, samples: np.ndarray, spacing: float,
+                 window: int, lanes: np.ndarray, body: np.ndarray, path_s: np.ndarray,
+                 path_route_s: np.ndarray) -> None:
     """Residuals, gaps and flags of the last SUMO step into ``columns`` (the COSIM_COLUMNS of
     the next log rows) and what the next ticks need of them into ``sync`` (indices
     ``evaluator.segment.S_*``), from the plant state ``plant``, the ego's scalar state ``ego``
     (``evaluator.segment.E_*``), the front bumper ``cg_to_front`` [m] ahead of the centre of
     gravity, SUMO's ego (front bumper ``sumo_x``, ``sumo_y`` [m], ``sumo_speed`` [m/s], on a
-    lane or not), its leader and follower (:class:`evaluator.cosim.session.EgoObservation`)
-    and ``departure``, the lane-departure flag of the pose placed in SUMO."""
+    lane or not) and its leader and follower (:class:`evaluator.cosim.session.EgoObservation`);
+    the lane-departure flag of the pose placed in SUMO from the last arguments
+    (:meth:`evaluator.road.lane_departure.LaneDeparture.pose_arguments`)."""
+    departure = departure_of_pose(samples, spacing, window, lanes, body, plant, path_s, path_route_s, ego[seg.E_S])
     vx = ego[seg.E_VX]
     xf, yf = cg_to_front_bumper(plant[X], plant[Y], plant[PSI], cg_to_front)
     closing = vx - leader_speed

@@ -109,8 +109,8 @@ class LaneDeparture:
         return departure_flag(self._samples, self._spacing, self._window, self._lanes, self._body, x, y, yaw,
                               route_s_hint)
 
-    def of(self, ego, path: PolylinePath) -> bool:
-        """The flag of the ego's plant pose (an :class:`~evaluator.ego.EgoVehicle` on ``path``,
-        the run's reference path, whose ``s`` gives the hint)."""
-        return departure_of_pose(self._samples, self._spacing, self._window, self._lanes, self._body, ego.x,
-                                 path.s, path.route_s, ego.s)
+    def pose_arguments(self, path: PolylinePath) -> tuple:
+        """The arguments of :func:`departure_of_pose` before the plant state, for the run's
+        reference path ``path`` (whose arc length gives the hint), so that a compiled caller
+        (the co-simulation's per-sync columns) checks a pose without a call from Python."""
+        return self._samples, self._spacing, self._window, self._lanes, self._body, path.s, path.route_s
