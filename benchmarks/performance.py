@@ -27,7 +27,9 @@ machine load; the load average is printed with the figures. Figures:
   each; two such processes per tree, the trees alternating, 8 pairs per tree in all. Printed:
   the median of the pairs' ratios with their range, the medians of the two times, and the
   ego's own cost (the difference of the medians) as a fraction of SUMO's, from wall time and
-  from the process's CPU time.
+  from the process's CPU time; then where the run's CPU time goes (medians of 6 more runs per
+  tree with SUMO's steps, ``moveToXY`` and the ticks between syncs timed: SUMO's steps against
+  SUMO alone's, ``moveToXY``, the ticks, and the rest: per-sync queries, checks and the loop).
 - ``fixed``: the cost of a run that does not depend on its length, after a first run in the
   same process: ``T(1 s) - (T(11 s) - T(1 s)) / 10`` with T the run, its KPIs and the writing
   of its time series (medians of 3).
@@ -187,7 +189,9 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
 
 TRAFFIC_REPEATS, TRAFFIC_ROUNDS = 4, 2
 """The traffic figure: TRAFFIC_ROUNDS processes per tree, the trees alternating, each timing
-TRAFFIC_REPEATS interleaved pairs (evaluator run, SUMO alone; the order alternating)."""
+TRAFFIC_REPEATS interleaved pairs (evaluator run, SUMO alone; the order alternating), then 3
+runs of each with SUMO's steps, moveToXY and the ticks between syncs timed (the parts; the
+timing's own cost, about 1 us a call, stays out of the pairs)."""
 MEASURE_TRAFFIC = """
 import json, statistics, sys, time
 from controllers.base import ControllerModel
@@ -223,7 +227,29 @@ for k in range(int(sys.argv[1])):
     else:
         run = timed(evaluator_run); alone = timed(sumo_alone)
     pairs.append((run, alone))
-print(json.dumps({"step": step, "status": sorted(set(statuses)), "pairs": pairs}))
+import libsumo
+from evaluator import ego
+spent = {}
+def timing(owner, name, label):
+    function = getattr(owner, name, None)
+    if function is None:  # a tree without it (run_synced came with the compiled loop)
+        return
+    def timed_call(*args):
+        started = time.process_time()
+        try:
+            return function(*args)
+        finally:
+            spent[label] = spent.get(label, 0.0) + time.process_time() - started
+    setattr(owner, name, timed_call)
+timing(libsumo, "simulationStep", "steps")
+timing(libsumo.vehicle, "moveToXY", "moveToXY")
+timing(getattr(ego, "EgoVehicle", None), "run_synced", "ticks")
+parts = []
+for _ in range(3):
+    spent.clear(); run = timed(evaluator_run)[1]; run_parts = dict(spent)
+    spent.clear(); alone = timed(sumo_alone)[1]
+    parts.append({"run": run, "alone": alone, "alone steps": spent.get("steps", 0.0), **run_parts})
+print(json.dumps({"step": step, "status": sorted(set(statuses)), "pairs": pairs, "parts": parts}))
 """
 
 MEASURE_FIXED = """
@@ -259,14 +285,33 @@ def measure(tree: Path, work: Path, code: str) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def traffic_parts(parts: list[dict[str, float]]) -> str:
+    """Where the evaluator's run spends its CPU time beyond SUMO alone [ms per 60 s], medians
+    of the timed runs: SUMO's steps (and alone), moveToXY, the ticks between syncs (the
+    compiled segment and its call), the rest (SUMO's start and close as alone, per-sync
+    queries, checks, the loop)."""
+    def median(key: str) -> float:
+        return 1000.0 * statistics.median(part.get(key, math.nan) for part in parts)
+    run, alone, steps, alone_steps = median("run"), median("alone"), median("steps"), median("alone steps")
+    if not steps:
+        return "n/a"
+    moved, ticks = median("moveToXY"), median("ticks")
+    rest = run - steps - moved - (ticks if math.isfinite(ticks) else 0.0) - (alone - alone_steps)
+    return (f"run {run:.0f} ms, alone {alone:.0f} ms: SUMO steps {steps:.0f} (alone {alone_steps:.0f}), moveToXY "
+            f"{moved:.0f}, ticks between syncs " + (f"{ticks:.0f}" if math.isfinite(ticks) else "n/a")
+            + f", queries, checks and loop {rest:.0f}")
+
+
 def traffic_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, str]]:
     pairs: dict[str, list] = {label: [] for label in trees}
+    parts: dict[str, list] = {label: [] for label in trees}
     facts: dict[str, tuple] = {}
     for _ in range(TRAFFIC_ROUNDS):
         for label, tree in trees.items():
             _, _, out = timed([sys.executable, "-c", MEASURE_TRAFFIC, str(TRAFFIC_REPEATS)], tree, work)
             m = json.loads(out.strip().splitlines()[-1])
             pairs[label] += m["pairs"]
+            parts[label] += m["parts"]
             facts[label] = (m["step"], "/".join(m["status"]))
     rows: dict[str, dict[str, str]] = {}
     for label in trees:
@@ -279,6 +324,7 @@ def traffic_figures(trees: dict[str, Path], work: Path) -> dict[str, dict[str, s
                 f"{statistics.median(ratios):.2f}x ({min(ratios):.2f}-{max(ratios):.2f}; {statistics.median(runs):.3f} s "
                 f"against {statistics.median(alone):.3f} s at a {facts[label][0]} s step, {facts[label][1]}); "
                 f"the ego's own cost {own / statistics.median(alone):.2f} of SUMO's")
+        rows.setdefault("highway_curves 60 s, CPU per part (timed runs)", {})[label] = traffic_parts(parts[label])
     return rows
 
 
