@@ -11,7 +11,7 @@ from controllers.base import ControllerModel
 from controllers.feedforward import steady_state_sideslip, steady_state_steer
 from evaluator.errors import ConfigError
 from evaluator.vehicle.actuator import ActuatorParams, actuator_step
-from evaluator.vehicle.integrators import advance
+from evaluator.vehicle.integrators import SMALL_ROTATION, advance, rotated
 from evaluator.vehicle.params import PRESETS, vehicle_preset, with_model_error
 from evaluator.vehicle.plants import LINEAR, NONLINEAR, R, VY, pack_params
 from evaluator.vehicle.tyres import magic_formula_axle_force
@@ -53,6 +53,40 @@ def test_linear_plant_settles_at_tagne_equilibrium_6_7(rho):
     _, r, vy, _ = simulate(LINEAR, SEDAN, delta_star, vx, mu, duration=8.0)
     assert r[-1] == pytest.approx(vx * rho, rel=1e-7)  # r* (6)
     assert vy[-1] / vx == pytest.approx(steady_state_sideslip(model, vx, rho), rel=1e-7)  # beta* (6)
+
+
+def test_rotation_of_the_rk4_stages_is_exact_to_double_rounding():
+    rng = np.random.default_rng(7)
+    # the Taylor series of a small angle: cos and sin to within an ulp of libm's
+    for angle in np.concatenate((rng.uniform(-SMALL_ROTATION, SMALL_ROTATION, 500), [SMALL_ROTATION, 0.0, 1e-300])):
+        c, s = rotated(1.0, 0.0, angle)
+        assert abs(c - math.cos(angle)) <= math.ulp(1.0) and abs(s - math.sin(angle)) <= math.ulp(abs(math.sin(angle)))
+    # any heading, small and large angles, both multiples of 2^-40 so that psi + angle is exact:
+    # cos and sin of the sum within 4e-16 (the roundings of the inputs and the products)
+    psis = rng.integers(-2**42, 2**42, 1000) * 2.0**-40
+    angles = np.concatenate((rng.integers(-2**34, 2**34, 500), rng.integers(-2**41, 2**41, 500))) * 2.0**-40
+    for psi, angle in zip(psis, angles):
+        c, s = rotated(math.cos(psi), math.sin(psi), angle)
+        assert c == pytest.approx(math.cos(psi + angle), abs=4e-16) and s == pytest.approx(math.sin(psi + angle), abs=4e-16)
+
+
+def test_rk4_position_at_the_equilibrium_follows_the_circle():
+    """At the design model's equilibrium (6) the velocity (vx, vy) turns at r* = vx rho: the
+    centre of gravity runs on a circle of radius hypot(vx, vy*) / r*. 1e-8 m after 10 s:
+    RK4's error on the circle is about t V (h r)^4, 1e-11 m here."""
+    vx, mu, rho, h, steps = 20.0, 1.0, 0.02, 0.001, 10000
+    model = ControllerModel(SEDAN, mu)
+    beta, delta = steady_state_sideslip(model, vx, rho), steady_state_steer(model, vx, rho)
+    x = np.array([0.0, 0.0, 0.3, vx * beta, vx * rho])  # vy = vx beta in the design model (1)
+    for _ in range(steps // 10):
+        advance(LINEAR, x, delta, delta, vx, 0.0, mu, pack_params(SEDAN), 0.0, math.inf, math.inf, h, 10)
+    r, vy = vx * rho, vx * beta
+    assert x[VY] == pytest.approx(vy, rel=1e-9) and x[R] == pytest.approx(r, rel=1e-9)
+    course0, t = 0.3 + math.atan2(vy, vx), steps * h  # direction of the velocity at the start
+    radius = math.hypot(vx, vy) / r
+    expected_x = radius * (math.sin(course0 + r * t) - math.sin(course0))
+    expected_y = -radius * (math.cos(course0 + r * t) - math.cos(course0))
+    assert x[0] == pytest.approx(expected_x, abs=1e-8) and x[1] == pytest.approx(expected_y, abs=1e-8)
 
 
 def test_equilibrium_6_7_solves_the_design_model_4():

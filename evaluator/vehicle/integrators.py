@@ -16,24 +16,49 @@ from evaluator.vehicle.actuator import actuator_step
 from evaluator.vehicle.plants import STATE_SIZE, axle_loads, held_rates, inverse_speed, lateral_acceleration
 
 
+SMALL_ROTATION = 0.02
+"""Largest |angle| [rad] that :func:`rotated` turns by its Taylor series (whose first omitted
+terms, angle^8 / 8! and angle^9 / 9!, are then below 1e-18); a plant step turns the body by
+h r, 1e-3 at 1 kHz and 1 rad/s."""
+
+
+@njit(cache=True)
+def rotated(c: float, s: float, angle: float) -> tuple[float, float]:
+    """``(cos(psi + angle), sin(psi + angle))`` from ``c`` = cos(psi) and ``s`` = sin(psi) by
+    the angle-sum identities, cos and sin of a small ``angle`` [rad] by their Taylor series to
+    the angle^6 and angle^7 terms (exact to double rounding), of a larger one by libm."""
+    if abs(angle) <= SMALL_ROTATION:
+        a2 = angle * angle
+        ca = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0)))
+        sa = angle * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0))))
+    else:
+        ca, sa = math.cos(angle), math.sin(angle)
+    return c * ca - s * sa, s * ca + c * sa
+
+
 @njit(cache=True)
 def rk4_step(model: int, x: np.ndarray, delta: float, vx: float, ax: float, mu: float,
              p: np.ndarray, h: float) -> None:
     """One classical Runge-Kutta step of length ``h`` [s], in place on ``x`` (no allocation:
     the stages are tuples of :func:`evaluator.vehicle.plants.held_rates`, which share the
-    cosine of the held wheel angle, the axle loads and the reciprocals of the three speeds)."""
+    cosine of the held wheel angle, the axle loads and the reciprocals of the three speeds;
+    the stages' yaws are the step's first turned by :func:`rotated`, one cos and one sin a
+    step instead of four)."""
     x0, x1, x2, x3, x4 = x[0], x[1], x[2], x[3], x[4]
     vx_mid, vx_end = vx + 0.5 * h * ax, vx + h * ax
     inv_vx, inv_mid, inv_end = inverse_speed(vx), inverse_speed(vx_mid), inverse_speed(vx_end)
     cos_delta = math.cos(delta)
     Fzf, Fzr = axle_loads(ax, p)
-    k1 = held_rates(model, x2, x3, x4, delta, cos_delta, vx, inv_vx, mu, Fzf, Fzr, p)
-    k2 = held_rates(model, x2 + 0.5 * h * k1[2], x3 + 0.5 * h * k1[3], x4 + 0.5 * h * k1[4], delta, cos_delta, vx_mid,
-                    inv_mid, mu, Fzf, Fzr, p)
-    k3 = held_rates(model, x2 + 0.5 * h * k2[2], x3 + 0.5 * h * k2[3], x4 + 0.5 * h * k2[4], delta, cos_delta, vx_mid,
-                    inv_mid, mu, Fzf, Fzr, p)
-    k4 = held_rates(model, x2 + h * k3[2], x3 + h * k3[3], x4 + h * k3[4], delta, cos_delta, vx_end, inv_end, mu,
+    c, s = math.cos(x2), math.sin(x2)
+    k1 = held_rates(model, c, s, x3, x4, delta, cos_delta, vx, inv_vx, mu, Fzf, Fzr, p)
+    c2, s2 = rotated(c, s, 0.5 * h * k1[2])
+    k2 = held_rates(model, c2, s2, x3 + 0.5 * h * k1[3], x4 + 0.5 * h * k1[4], delta, cos_delta, vx_mid, inv_mid, mu,
                     Fzf, Fzr, p)
+    c3, s3 = rotated(c, s, 0.5 * h * k2[2])
+    k3 = held_rates(model, c3, s3, x3 + 0.5 * h * k2[3], x4 + 0.5 * h * k2[4], delta, cos_delta, vx_mid, inv_mid, mu,
+                    Fzf, Fzr, p)
+    c4, s4 = rotated(c, s, h * k3[2])
+    k4 = held_rates(model, c4, s4, x3 + h * k3[3], x4 + h * k3[4], delta, cos_delta, vx_end, inv_end, mu, Fzf, Fzr, p)
     x[0] = x0 + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
     x[1] = x1 + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
     x[2] = x2 + h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])

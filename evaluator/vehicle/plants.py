@@ -109,13 +109,13 @@ def axle_forces(model: int, vy: float, r: float, delta: float, inv_vx: float, mu
 
 
 @njit(cache=True)
-def held_rates(model: int, psi: float, vy: float, r: float, delta: float, cos_delta: float, vx: float,
+def held_rates(model: int, c: float, s: float, vy: float, r: float, delta: float, cos_delta: float, vx: float,
                inv_vx: float, mu: float, Fzf: float, Fzr: float,
                p: np.ndarray) -> tuple[float, float, float, float, float]:
-    """:func:`rates` with what a plant step holds computed by the caller: ``cos_delta`` =
-    cos(delta), ``inv_vx`` = 1 / vx [s/m] and the axle loads ``Fzf``, ``Fzr`` [N]
-    (:func:`axle_loads`), so that the four stages of an RK4 step share them."""
-    c, s = math.cos(psi), math.sin(psi)
+    """:func:`rates` with the yaw given by ``c`` = cos(psi) and ``s`` = sin(psi) and what a
+    plant step holds computed by the caller: ``cos_delta`` = cos(delta), ``inv_vx`` = 1 / vx
+    [s/m] and the axle loads ``Fzf``, ``Fzr`` [N] (:func:`axle_loads`), so that the four
+    stages of an RK4 step share them."""
     dx = vx * c - vy * s
     dy = vx * s + vy * c
     Lf, Lr = p[P_LF], p[P_LR]
@@ -137,7 +137,8 @@ def rates(model: int, psi: float, vy: float, r: float, delta: float, vx: float, 
     """``dx/dt`` of the plant ``model`` in the state order ``X, Y, PSI, VY, R`` (the
     right-hand side depends on the state through ``psi``, ``vy`` and ``r`` only)."""
     Fzf, Fzr = axle_loads(ax, p)
-    return held_rates(model, psi, vy, r, delta, math.cos(delta), vx, inverse_speed(vx), mu, Fzf, Fzr, p)
+    return held_rates(model, math.cos(psi), math.sin(psi), vy, r, delta, math.cos(delta), vx, inverse_speed(vx), mu,
+                      Fzf, Fzr, p)
 
 
 @njit(cache=True)
