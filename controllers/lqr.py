@@ -92,12 +92,15 @@ def lqr_law(speeds: np.ndarray, table: np.ndarray, q: np.ndarray, vx: float, r: 
         while speeds[i + 1] < vx:
             i += 1
         u = (vx - speeds[i]) / (speeds[i + 1] - speeds[i])
-    k = table[i] + u * (table[i + 1] - table[i])
     delta_ss = steady_steer_law(q, vx, rho)  # Tagne (7)
     psi_e_ss = -sideslip_law(q, vx, rho)  # Rajamani (3.15), Tagne (6)
     diag[0] = delta_ss
     diag[1] = psi_e_ss
-    return delta_ss - (k[0] * e + k[1] * e_dot + k[2] * (psi_e - psi_e_ss) + k[3] * (r - vx * rho))
+    error = (e, e_dot, psi_e - psi_e_ss, r - vx * rho)
+    feedback = 0.0
+    for j in range(4):  # K (x - x*) with K's row interpolated in place (no temporary arrays)
+        feedback += (table[i, j] + u * (table[i + 1, j] - table[i, j])) * error[j]
+    return delta_ss - feedback
 
 
 @njit(cache=True)
