@@ -141,6 +141,7 @@ class EgoVehicle:
         self._no_law = np.zeros(0)
         self._steps: dict[float, tuple[int, int]] = {}
         self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._arguments: dict[float, tuple] = {}
         self._path = np.array(path.samples + (path.heading_rate,)) if isinstance(path, PolylinePath) else None
         self._speed_table = np.array([speed.breakpoints, speed.speeds])
 
@@ -218,6 +219,7 @@ class EgoVehicle:
         rows = len(self.log)
         self.log = np.concatenate((self.log, np.full((rows, self.log.shape[1]), np.nan)))
         self._draws = np.concatenate((self._draws, self.sensors.draw(rows)))
+        self._arguments.clear()
 
     def run_ticks(self, k0: int, n: int, tick: float, last_tick: int | None = None,
                   limits: Limits = Limits(), sync: SyncState = SyncState()) -> TickResult:
@@ -252,22 +254,30 @@ class EgoVehicle:
     def _run_sampled(self, k0: int, n: int, last_tick: int, tick: float, values: np.ndarray) -> TickResult:
         """The ticks in :func:`evaluator.segment.run_ticks`: in one call for a built-in law,
         else one call per control step with the controller called from Python in between."""
-        ints, floats = self._settings(tick)
-        controller = self.controller
-        law = (controller.law_gains, controller.law_model, controller.law_state) if self._law is not None else \
-            (self._no_law, self._no_law, self._no_law)
+        arguments = self._arguments.get(tick) or self._pack_arguments(tick)
+        control_every = self._steps[tick][0]
         end, given, steer = k0 + n, False, math.nan
-        control_every = ints[seg.I_CONTROL_EVERY]
         while True:
-            code, k = seg.run_ticks(k0, end - k0, last_tick, ints, floats, values, self.x, self.state, self._p,
-                                    self._path, self._friction_zones, self._speed_table, self.sensors.noise_vector,
-                                    self._draws, *self._kalman, *law, self._diag, self.log, given, steer)
+            code, k = seg.run_ticks(k0, end - k0, last_tick, values, given, steer, *arguments)
             if code != seg.NEED_COMMAND:
                 return TickResult(code, k)
             j = k // control_every
             row = self.log[j]
             steer = self._control(j, k * tick, row, float(row[seg.C_RHO]))
             k0, given = k, True
+
+    def _pack_arguments(self, tick: float) -> tuple:
+        """The arguments of :func:`evaluator.segment.run_ticks` after the command for ``tick``
+        [s]: the same arrays for the whole run until the log grows (:meth:`_grow_log`), packed
+        once because each attribute read costs time at every SUMO sync."""
+        ints, floats = self._settings(tick)
+        controller = self.controller
+        law = (controller.law_gains, controller.law_model, controller.law_state) if self._law is not None else \
+            (self._no_law, self._no_law, self._no_law)
+        arguments = self._arguments[tick] = (ints, floats, self.x, self.state, self._p, self._path,
+                                             self._friction_zones, self._speed_table, self.sensors.noise_vector,
+                                             self._draws, *self._kalman, *law, self._diag, self.log)
+        return arguments
 
     def _control(self, j: int, t: float, row: np.ndarray, rho: float) -> float:
         """Call the controller from Python at control step ``j`` (time ``t`` [s]) on what the

@@ -206,12 +206,11 @@ def sense(j: int, t: float, ints: np.ndarray, floats: np.ndarray, plant: np.ndar
 
 
 @njit(cache=True)
-def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndarray, sync: np.ndarray,
-              plant: np.ndarray, ego: np.ndarray, p: np.ndarray, path: np.ndarray, friction: np.ndarray,
-              speed: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray, kalman_x: np.ndarray,
-              kalman_p: np.ndarray, kalman_started: np.ndarray, gains: np.ndarray, law_model: np.ndarray,
-              law_state: np.ndarray, diag: np.ndarray, log: np.ndarray, given: bool,
-              steer_in: float) -> tuple[int, int]:
+def run_ticks(k0: int, n: int, last_tick: int, sync: np.ndarray, given: bool, steer_in: float, ints: np.ndarray,
+              floats: np.ndarray, plant: np.ndarray, ego: np.ndarray, p: np.ndarray, path: np.ndarray,
+              friction: np.ndarray, speed: np.ndarray, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
+              kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, gains: np.ndarray,
+              law_model: np.ndarray, law_state: np.ndarray, diag: np.ndarray, log: np.ndarray) -> tuple[int, int]:
     """Ticks ``k0 .. k0 + n - 1`` with the built-in law ``ints[I_LAW]``
     (:func:`controllers.compiled.control_law`); returns (what ended them, the tick it happened
     at or ``k0 + n``). ``last_tick`` is the tick of the duration (-1: none).
@@ -219,12 +218,12 @@ def run_ticks(k0: int, n: int, last_tick: int, ints: np.ndarray, floats: np.ndar
     With the law EXTERNAL the caller runs the controller: at a control step the ticks stop
     after sensing with NEED_COMMAND; the caller logs the diagnostics and calls again from that
     tick with ``given`` and the command ``steer_in`` [rad], which then holds like a built-in
-    law's. ``ints`` and
-    ``floats`` are the run's settings (indices I_* and F_*), ``sync`` what the last SUMO sync
-    said and the limits (S_*); ``path`` holds the samples ``(x, y, cos, sin, curvature, heading_rate)`` by
+    law's. ``sync`` is what the last SUMO sync said and the limits (S_*), ``ints`` and
+    ``floats`` the run's settings (indices I_* and F_*); ``path`` holds the samples ``(x, y, cos, sin, curvature, heading_rate)`` by
     row, ``friction`` the zones ``(starts, ends, mu)``, ``speed`` the follower's breakpoints
     and speeds. LOG_FULL asks the caller for a longer log and the same call again (the
-    arguments are one packed set because each costs time at every call from Python)."""
+    arguments are packed arrays because each costs time at every call from Python; those
+    after ``steer_in`` are the same for a run, and the caller packs them once)."""
     control_every, substeps, model = ints[I_CONTROL_EVERY], ints[I_SUBSTEPS], ints[I_MODEL]
     law, kind, traffic_aware = ints[I_LAW], ints[I_KIND], ints[I_TRAFFIC_AWARE] != 0
     tick, control_dt, plant_dt = floats[F_TICK], floats[F_CONTROL_DT], floats[F_PLANT_DT]

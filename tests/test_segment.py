@@ -81,3 +81,24 @@ def test_pre_drawn_noise_and_compiled_sensing_equal_the_per_step_sensors():
         measured = reference.measure(truth, log["steer"][j], log["heading_rate_ref"][j])
         for field in ("yaw_rate", "beta", "lateral_error", "lateral_error_rate", "heading_error"):
             assert getattr(measured, field) == pytest.approx(log[f"meas_{field}"][j], abs=1e-12), (j, field)
+
+
+def test_a_log_that_grows_gives_the_series_of_a_preallocated_one():
+    # LOG_FULL: the log (and the pre-drawn noise) doubles, the packed arguments of the compiled
+    # call are renewed, and the ticks go on from where they stopped
+    path = load_scenario("paper_circuit").reference_path()
+
+    def ego(rows):
+        vehicle = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=ActuatorParams.for_vehicle(SEDAN),
+                             controller=create_controller("smc", NOMINAL, {}),
+                             sensors=make_sensors("estimated", SensorNoise(), np.random.default_rng(3), 0.01, NOMINAL),
+                             path=path, friction=FrictionProfile(default=1.0),
+                             speed=SpeedProfile(type="constant", speed=15.0).follower(path), plant_dt=0.001,
+                             control_dt=0.01, initial=InitialCondition(s=5.0, lateral_offset=0.3), log_rows=rows)
+        for k in range(0, 250, 10):  # SUMO's syncs every 0.1 s
+            vehicle.run_ticks(k, 10, 0.01, last_tick=240)
+        return vehicle
+
+    grown, preallocated = ego(30), ego(241)
+    assert grown.rows == preallocated.rows == 241 and len(grown.log) == 480  # 30 doubled four times
+    np.testing.assert_array_equal(grown.log[:grown.rows], preallocated.log[:preallocated.rows])
