@@ -10,11 +10,13 @@ machine load; the load average is printed with the figures. Figures:
   ``(sim(90 s run) - sim(10 s run)) / (T(90 s) - T(10 s))``, measured three ways:
 
   - *process*: ``T`` is a whole ``evaluate run`` process (start-up, imports, run, KPIs,
-    Parquet file, run record). The 80 simulated seconds cost about as much as the start-up
-    jitter of a process, so ``--pairs`` (default 3) pairs of processes are run, interleaved
-    with the other tree's, and the figure is the median over the pairs of the difference,
-    with the range of the pairs' factors; from wall time and from the processes' CPU time
-    (user + system, which the other users of the machine disturb less);
+    Parquet file, run record). The 80 simulated seconds cost about 0.08 s, less than the
+    start-up jitter of a 2 s process, so ``--pairs`` (default 7) pairs of processes are run,
+    interleaved with the other tree's, the order within a pair alternating; the figure is
+    the median over the pairs of the difference, with the factors of the differences'
+    quartiles (the middle half of the pairs) and the number of pairs; from wall time and from
+    the processes' CPU time (``getrusage(RUSAGE_CHILDREN)``: user + system, which the other
+    users of the machine disturb less);
   - *in-process*: ``T`` is one call of the tree's own ``evaluate run`` entry point
     (``evaluator.cli.main``: the run, its KPIs, the Parquet file and the run record) in one
     process after a warm-up run, ``--repeats`` (default 5) pairs, median and range;
@@ -38,8 +40,8 @@ machine load; the load average is printed with the figures. Figures:
   for this tree also on a Dask ``LocalCluster`` of two workers).
 
 Run: ``.venv/bin/python benchmarks/performance.py --before REV [--only ego,traffic,...]
-[--controllers smc,ii,...] [--pairs 3] [--repeats 5]`` (without ``--before``: this tree only).
-The ego figures take about 20 s per controller and tree with the defaults.
+[--controllers smc,ii,...] [--pairs 7] [--repeats 5]`` (without ``--before``: this tree only).
+The ego figures take about 30 s per controller and tree with the defaults.
 """
 
 from __future__ import annotations
@@ -135,6 +137,18 @@ def _factor(simulated: float, costs: list[float]) -> str:
     return f"{simulated / median:.0f}x ({factors[0]:.0f}-{factors[-1]:.0f})"
 
 
+def _paired_factor(simulated: float, costs: list[float]) -> str:
+    """Real-time factor of the median of the pairs' cost differences, with the factors of
+    their lower and upper quartiles (the middle half of the pairs; a difference at or below
+    zero, a pair whose short process was the slower, gives "inf") and the number of pairs."""
+    median = statistics.median(costs)
+    if median <= 0:
+        return f"negative (noise, {len(costs)} pairs)"
+    low, _, high = statistics.quantiles(costs, n=4, method="inclusive") if len(costs) > 1 else (median,) * 3
+    quartile = [f"{simulated / cost:.0f}" if cost > 0 else "inf" for cost in (high, low)]
+    return f"{simulated / median:.0f}x (quartiles {quartile[0]}-{quartile[1]}, {len(costs)} pairs)"
+
+
 def _failed(line: str) -> str:
     return f"n/a: {line.split(':', 1)[1].split(';')[0].strip()}"
 
@@ -158,10 +172,13 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
                 for kind in ("process", "in-process", "run only"):
                     rows.setdefault(f"ego {kind}: {label_of}", {})[label] = "not in this tree"
         samples: dict[str, list] = {label: [] for label in present}
-        for _ in range(pairs):
+        for pair in range(pairs):
             for label in present:
-                samples[label].append((evaluate_run(trees[label], work, controller, extra, 10.0),
-                                       evaluate_run(trees[label], work, controller, extra, 90.0)))
+                # the order within a pair alternates, so that a drift of the load does not
+                # always fall on the same side of the difference
+                order = (10.0, 90.0) if pair % 2 == 0 else (90.0, 10.0)
+                runs = {duration: evaluate_run(trees[label], work, controller, extra, duration) for duration in order}
+                samples[label].append((runs[10.0], runs[90.0]))
         for label in present:
             short, long = samples[label][0]
             simulated = long[2] - short[2]
@@ -172,7 +189,7 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
             wall = [b[0] - a[0] for a, b in samples[label]]
             cpu = [b[1] - a[1] for a, b in samples[label]]
             rows.setdefault(f"ego process: {label_of}", {})[label] = (
-                f"{_factor(simulated, wall)} wall, {_factor(simulated, cpu)} CPU")
+                f"{_paired_factor(simulated, wall)} wall, {_paired_factor(simulated, cpu)} CPU")
             argv = run_argv(controller, extra, 0.0, work / "inproc")
             argv[argv.index("--duration") + 1] = "DURATION"
             _, _, out = timed([sys.executable, "-c", MEASURE_IN_PROCESS, json.dumps(argv), str(repeats)],
@@ -366,7 +383,7 @@ def main() -> None:
     parser.add_argument("--only", default=",".join(FIGURES), help=f"comma-separated subset of {', '.join(FIGURES)}")
     parser.add_argument("--controllers", default=",".join(case[0] for case in EGO_CASES),
                         help="comma-separated ego cases (default: all)")
-    parser.add_argument("--pairs", type=int, default=3, help="pairs of ego processes per tree (default %(default)s)")
+    parser.add_argument("--pairs", type=int, default=7, help="pairs of ego processes per tree (default %(default)s)")
     parser.add_argument("--repeats", type=int, default=5,
                         help="pairs of in-process ego runs per tree (default %(default)s)")
     args = parser.parse_args()
