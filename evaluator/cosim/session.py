@@ -100,6 +100,8 @@ class SumoSession:
         self._cg_to_front = 0.0
         self._ego_min_gap = 0.0
         self._ego_size = (0.0, 0.0)
+        self._ego_reach = 0.0  # the ego's half diagonal and 1 m [m]
+        self._alone_ahead = ROUTE_AHEAD_ALONE  # how far the window reaches with the ego alone [m]
         self._ego_pose: tuple[float, float, float] | None = None
         self._route: tuple[str, ...] = ()
         self._edge_lengths: tuple[float, ...] = ()
@@ -151,6 +153,7 @@ class SumoSession:
         self._cg_to_front = vehicle.cg_to_front_bumper
         self._ego_min_gap = sumo.vehicletype.getMinGap(EGO_TYPE)
         self._ego_size = (vehicle.length, vehicle.width)
+        self._ego_reach = 0.5 * math.hypot(vehicle.length, vehicle.width) + 1.0
         self._alone_ahead = ROUTE_AHEAD_ALONE + EGO_MAX_SPEED * self.step_length
 
     def place_ego(self, x: float, y: float, yaw: float) -> None:
@@ -258,8 +261,9 @@ class SumoSession:
             gap_follower = follower[1] + min_gap
         else:
             gap_follower = math.nan
-        partners = [c.victim if c.collider == EGO_ID else c.collider for c in sumo.simulation.getCollisions()
-                    if EGO_ID in (c.collider, c.victim)]
+        collisions = sumo.simulation.getCollisions()
+        partners = [c.victim if c.collider == EGO_ID else c.collider for c in collisions
+                    if EGO_ID in (c.collider, c.victim)] if collisions else []
         nearby = vehicle.getContextSubscriptionResults(EGO_ID)
         if self._ego_pose is not None and len(nearby) > 1:
             ego = body_from_front(*self._ego_pose, *self._ego_size)
@@ -267,9 +271,8 @@ class SumoSession:
             partners = overlapping + partners
             if leader_body is not None:
                 gap_leader = distance(ego, leader_body)
-        return EgoObservation(
-            x=x, y=y, speed=vehicle.getSpeed(EGO_ID), lane_id=lane_id, gap_leader=gap_leader, leader_speed=leader_speed, gap_follower=gap_follower, collision=bool(partners),
-            collision_with=partners[0] if partners else "")
+        return EgoObservation(x, y, vehicle.getSpeed(EGO_ID), lane_id, gap_leader, leader_speed, gap_follower,
+                              bool(partners), partners[0] if partners else "")
 
     def _near_bodies(self, ego: Body, nearby: dict, leader_id: str) -> tuple[list[str], Body | None]:
         """The vehicles of ``nearby`` (the context subscription's results: the positions of
@@ -280,8 +283,7 @@ class SumoSession:
         body (its angle) is not asked for. The subscription holds only positions: SUMO's
         results cost about 0.3 us per vehicle and variable to read, a getter 0.2 us; a
         vehicle's length and width (its type's: runs change no type) are read once."""
-        vehicle, position, sizes = self._sumo.vehicle, self._sumo.VAR_POSITION, self._sizes
-        ego_reach = 0.5 * math.hypot(ego.length, ego.width) + 1.0
+        vehicle, position, sizes, ego_reach = self._sumo.vehicle, self._sumo.VAR_POSITION, self._sizes, self._ego_reach
         overlapping, leader_body = [], None
         for name, values in nearby.items():
             if name == EGO_ID:
