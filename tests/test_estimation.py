@@ -14,7 +14,8 @@ import scipy.linalg
 
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model
 from evaluator.errors import ConfigError
-from evaluator.sensing.estimation import KalmanParams, SideslipKalmanFilter, magic_formula_slope, phi_functions
+from evaluator.sensing.estimation import (ACCELERATION, SPEED, KalmanParams, SideslipKalmanFilter, magic_formula_slope,
+                                          phi_functions)
 from evaluator.vehicle.params import PRESETS, vehicle_preset, with_model_error
 from evaluator.vehicle.plants import static_axle_loads
 from evaluator.vehicle.tyres import magic_formula_axle_force, magic_formula_factor, magic_formula_force
@@ -170,16 +171,16 @@ def test_tracks_exactly_without_noise_from_the_true_initial_state(drive):
 
 
 def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive):
-    """Measurement noise only (the truth has no process noise). The filter's covariance bounds
-    the actual RMS errors of r, e_dot and e (RMS error over standard deviation 0.45-1.05 over
-    seeds 0-5); beta's, whose error follows that of the slowly converging stiffness errors
-    c_f, c_r, c_z, reaches 1.44 of its standard deviation with seed 1 (0.53-1.44 over seeds
-    0-5: few independent samples, and the extended filter's first-order treatment of the
-    products of scales and slips). The RMS errors are asserted against the numbers measured
-    with seed 1 (beta 0.31 mrad, e_dot 0.0041 m/s; at most 0.31 mrad and 0.0052 m/s over
-    seeds 0-5) with 25 % margin; the filter with the densities 0.003, 0.003 and 0.01 and no
-    c_z gave 0.22 mrad and 0.0066 m/s, the one with an additive lateral-acceleration bias
-    0.39 mrad and 0.0076 m/s."""
+    """Measurement noise only (the truth has no process noise). With seed 1 the filter's
+    covariance bounds the actual RMS errors of r, e_dot and e (RMS error over standard
+    deviation 0.51-1.03 over seeds 0-5); beta's, whose error follows that of the slowly
+    converging stiffness errors c_f, c_r, c_z, reaches 1.47 of its standard deviation with
+    seed 1 (0.51-1.47 over seeds 0-5: few independent samples, and the extended filter is
+    overconfident in beta, see the next test). The RMS errors are asserted against the
+    numbers measured with seed 1 (beta 0.30 mrad, e_dot 0.0028 m/s; at most 0.30 mrad and
+    0.0039 m/s over seeds 0-5) with 25 % margin; the filter with the densities 0.003, 0.003
+    and 0.01 and no c_z gave 0.22 mrad and 0.0066 m/s, the one with an additive
+    lateral-acceleration bias 0.39 mrad and 0.0076 m/s."""
     params = KalmanParams()
     kf = linear_filter(SEDAN, params)
     kf.reset(beta=0.02, yaw_rate=0.05, lateral_error_rate=0.3, lateral_error=0.2)
@@ -189,10 +190,10 @@ def test_converges_from_a_wrong_prior_and_its_covariance_bounds_the_error(drive)
     error_rms = rms(errors)
     bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
     assert np.all(error_rms[[R, E_DOT, E]] <= bound[[R, E_DOT, E]])
-    assert error_rms[BETA] < 1.5 * bound[BETA]
-    assert error_rms[BETA] < 0.39e-3 and error_rms[E_DOT] < 0.0052
+    assert error_rms[BETA] < 1.6 * bound[BETA]
+    assert error_rms[BETA] < 0.38e-3 and error_rms[E_DOT] < 0.0049
     assert error_rms[BETA] < 0.1 * np.sqrt(np.mean(drive[4][:, BETA] ** 2))  # 10 % of beta's own RMS
-    # From a 20 mrad prior error: within 2.3 mrad of the truth after 0.2 s (1.35 measured, 1.97
+    # From a 20 mrad prior error: within 2.3 mrad of the truth after 0.2 s (1.33 measured, 1.90
     # at most over seeds 0-5), and within 3 of the filter's standard deviations throughout.
     assert np.abs(errors[20:, BETA]).max() < 2.3e-3
     assert np.all(np.abs(errors[:, BETA]) < 3 * np.sqrt(variances[:, BETA]))
@@ -203,12 +204,14 @@ def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise(seed):
     """Truth driven by the filter's own process noise, measurements with its measurement noise:
     the mean squared errors equal the mean variances the filter reports. With the scales known
     (their prior and random walk 1e-6: a linear Kalman filter) the ratio is 1 within the
-    sampling spread of 2800 correlated samples (0.57-0.98 measured with seeds 1 and 3). With
-    the scales estimated, r, e_dot and e stay within that spread (0.70-1.08 over seeds 0-5);
-    beta's ratio is 1.78-2.45 over seeds 0-5 (seed 1: 2.45; seed 3: 1.78): the extended
-    filter is overconfident in beta by about 1.4 in standard deviation, from its first-order
-    treatment of the products of the scales and the slips (the former filter, with 0.003,
-    0.003, 0.01 and no c_z: 0.68-1.33, 2.19 with seed 1)."""
+    sampling spread of 2800 correlated samples (0.50-1.31 over seeds 0-5, 0.58-0.96 with seeds
+    1 and 3). With the scales estimated, r, e_dot and e stay within that spread (0.75-1.49
+    over seeds 0-5); beta's ratio is 2.1-3.2 (seed 1: 3.16, seed 3: 2.13): the extended
+    filter is overconfident in beta, by 1.5-1.8 in standard deviation, and more so the lower
+    its densities (1.8-2.5 with the densities 0.001, 0.002, 0.001, 0.001; the filter with
+    0.003, 0.003, 0.01 and no c_z: 0.68-1.33, 2.19 with seed 1). A Jacobian of the scales
+    taken at the step's midpoint (1-4 % off a finite difference of the step, 2-11 % at its
+    start) did not change that."""
     known = KalmanParams(stiffness_scale_density=1e-6, yaw_gain_scale_density=1e-6,
                          initial_stiffness_scale_std=1e-6, initial_yaw_gain_scale_std=1e-6)
     for params, scale_density in ((known, 0.0), (KalmanParams(), KalmanParams().stiffness_scale_density)):
@@ -221,21 +224,21 @@ def test_covariance_is_consistent_when_the_truth_has_the_assumed_noise(seed):
         if params is known:
             assert np.all((0.5 < ratio) & (ratio < 1.4)), ratio
         else:
-            assert np.all((0.6 < ratio[[R, E_DOT, E]]) & (ratio[[R, E_DOT, E]] < 1.4)), ratio
-            assert 1.0 < ratio[BETA] < 3.0, ratio
+            assert np.all((0.6 < ratio[[R, E_DOT, E]]) & (ratio[[R, E_DOT, E]] < 1.5)), ratio
+            assert 1.0 < ratio[BETA] < 4.0, ratio
 
 
 @pytest.mark.parametrize("error, beta_rms_max", [({"Cf": 0.6}, 0.29e-3), ({"Cf": 1.4}, 0.35e-3),
-                                                 ({"m": 1.2}, 0.30e-3), ({"m": 1.4}, 0.33e-3),
-                                                 ({"m": 0.6}, 0.65e-3)])
+                                                 ({"m": 1.2}, 0.33e-3), ({"m": 1.4}, 0.37e-3),
+                                                 ({"m": 0.6}, 0.71e-3)])
 def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
     """The paper's robustness case: the filter's model has a 40 % stiffness or a 20 % or 40 %
-    mass error. Bounds: the largest RMS beta error over seeds 0-3 (0.26, 0.31, 0.24, 0.27,
-    0.52 mrad: c_f, c_r take up a wrong Cf, and with c_z a wrong mass, which scales both axle
+    mass error. Bounds: the largest RMS beta error over seeds 0-3 (0.29, 0.35, 0.26, 0.30,
+    0.57 mrad: c_f, c_r take up a wrong Cf, and with c_z a wrong mass, which scales both axle
     forces and, to the yaw acceleration, the inverse inertia; without c_z m 1.2 gave 0.80 mrad,
-    the filter with an additive bias 2.7, 2.3, 1.9, the 4-state one 2.0, 3.1, 2.6) plus 25 %
-    (the former bounds where they still hold); all stay below 40 % of beta's own RMS (10 mrad
-    on this drive)."""
+    the filter with an additive bias 2.7, 2.3, 1.9, the 4-state one 2.0, 3.1, 2.6) plus 25 %,
+    or the former bounds where they still hold (Cf); all stay below 40 % of beta's own RMS
+    (10 mrad on this drive)."""
     params = KalmanParams()
     kf = linear_filter(with_model_error(SEDAN, error), params)
     estimates, _ = run_filter(kf, drive, (params.yaw_rate_std, params.lateral_error_std, params.heading_error_std))
@@ -246,8 +249,8 @@ def test_robust_to_a_wrong_model(drive, error, beta_rms_max):
 
 def test_without_heading_error_beta_is_still_observable(drive):
     """Yaw rate and lateral error only (the paper's sensors): beta is seen through the tyre
-    model; from a wrong prior the estimate still converges (0.32 mrad with seed 1, 0.13-0.55
-    over seeds 0-5, plus 25 %; with the heading error 0.11-0.29; the filter with the densities
+    model; from a wrong prior the estimate still converges (0.31 mrad with seed 1, 0.12-0.65
+    over seeds 0-5, plus 25 %; with the heading error 0.12-0.30; the filter with the densities
     0.003, 0.003, 0.01 and no c_z gave 0.19, at most 0.24), within 1.5 of the filter's own
     bound for beta (within it for r, e_dot and e)."""
     params = KalmanParams()
@@ -259,7 +262,7 @@ def test_without_heading_error_beta_is_still_observable(drive):
     bound = np.sqrt(np.mean(variances[SETTLED:], axis=0))
     assert np.all(error_rms[[R, E_DOT, E]] <= bound[[R, E_DOT, E]])
     assert error_rms[BETA] < 1.5 * bound[BETA]
-    assert error_rms[BETA] < 0.41e-3
+    assert error_rms[BETA] < 0.39e-3
 
 
 def test_step_returns_the_estimate_and_its_spread():
@@ -338,46 +341,52 @@ def test_magic_formula_slope_is_the_derivative_of_the_force(alpha):
     assert magic_formula_slope(alpha, 0.9 * load, B, tyre.C, tyre.E) == pytest.approx(numeric, rel=1e-8, abs=1e-3)
 
 
-def nonlinear_drive(vehicle, mu, vx=20.0, duration=12.0):
-    """The design model's states with the Magic Formula axle forces of the vehicle's tyres at
-    its static loads (the front force along the wheel), small-angle slips, constant speed:
-    curvature 0.015 sin(2 pi t/8) (lateral acceleration up to 6 m/s^2, 0.6 of the peak),
-    steer = feed-forward (7) + a PD on the true error + a 0.01 rad, 0.7 Hz excitation, the
-    inputs held over each step at the mean of its end samples; integrated step by step by
-    scipy's solve_ivp (DOP853, rtol 1e-11). Returns t, vx, rho, delta, x."""
+def nonlinear_drive(vehicle, mu, vx=20.0, duration=12.0, acceleration=0.0, curvature=0.015):
+    """The design model's states with the Magic Formula axle forces of the vehicle's tyres
+    (the front force along the wheel), small-angle slips, the speed ``vx + acceleration t``
+    and the axle loads with the load transfer ``m acceleration h / L``: curvature
+    ``curvature sin(2 pi t/8)`` (lateral acceleration up to 6 m/s^2 at 20 m/s with the
+    default, 0.6 of the peak),
+    steer = feed-forward (7) + a PD on the true error + a 0.01 rad, 0.7 Hz excitation, held
+    over each step at the mean of its end samples; integrated step by step by scipy's
+    solve_ivp (DOP853, rtol 1e-11). Returns t, vx (sampled), rho, delta, x."""
     v, L = vehicle, vehicle.wheelbase
-    loads = static_axle_loads(v.m, v.Lf, v.Lr)
+    static = static_axle_loads(v.m, v.Lf, v.Lr)
+    transfer = v.m * acceleration * v.h_cg / L
+    loads = (static[0] - transfer, static[1] + transfer)
     n = round(duration / DT)
     t = DT * np.arange(1, n + 1)
-    rho = 0.015 * np.sin(2 * np.pi * t / 8.0)
+    speeds = vx + acceleration * t
+    rho = curvature * np.sin(2 * np.pi * t / 8.0)
     delta = np.empty(n)
     states = np.empty((n, 4))
 
-    def rates(_, x, steer, curvature):
-        beta, r = x[BETA], x[R]
-        front = magic_formula_axle_force(steer - beta - v.Lf * r / vx, mu, loads[0], v.Cf, loads[0], v.tyre_front.C,
+    def rates(time, x, steer, curvature):
+        beta, r, u = x[BETA], x[R], vx + acceleration * time
+        front = magic_formula_axle_force(steer - beta - v.Lf * r / u, mu, loads[0], v.Cf, static[0], v.tyre_front.C,
                                          v.tyre_front.E) * math.cos(steer)
-        rear = magic_formula_axle_force(-beta + v.Lr * r / vx, mu, loads[1], v.Cr, loads[1], v.tyre_rear.C,
+        rear = magic_formula_axle_force(-beta + v.Lr * r / u, mu, loads[1], v.Cr, static[1], v.tyre_rear.C,
                                         v.tyre_rear.E)
-        beta_dot = (front + rear) / (v.m * vx) - r
-        return [beta_dot, (v.Lf * front - v.Lr * rear) / v.Iz, vx * (beta_dot + r) - vx**2 * curvature, x[E_DOT]]
+        beta_dot = (front + rear) / (v.m * u) - r
+        return [beta_dot, (v.Lf * front - v.Lr * rear) / v.Iz, u * (beta_dot + r) - u**2 * curvature, x[E_DOT]]
 
     x = np.zeros(4)
     for k in range(n):
-        feed_forward = (L + v.m * vx**2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
+        u = speeds[k]
+        feed_forward = (L + v.m * u**2 * (v.Lr * v.Cr - v.Lf * v.Cf) / (mu * v.Cf * v.Cr * L)) * rho[k]
         delta[k] = feed_forward - 0.04 * x[E] - 0.04 * x[E_DOT] + 0.01 * math.sin(2 * math.pi * 0.7 * t[k])
-        x = scipy.integrate.solve_ivp(rates, (0.0, DT), x, method="DOP853", rtol=1e-11, atol=1e-13,
+        x = scipy.integrate.solve_ivp(rates, (t[k] - DT, t[k]), x, method="DOP853", rtol=1e-11, atol=1e-13,
                                       args=(held(delta, k), held(rho, k))).y[:, -1]
         states[k] = x
-    return t, np.full(n, vx), rho, delta, states
+    return t, speeds, rho, delta, states
 
 
 def test_magic_formula_filter_follows_the_nonlinear_model_it_assumes():
     """Noise-free measurements of the nonlinear drive, prior = truth: the Magic Formula filter
     linearises the forces at its estimate over each step, so it tracks the truth up to the
-    curvature of the tyre law over a step (RMS 2.5e-7 rad of beta and 6.5e-6 m/s of e_dot
-    measured, bounds 4 times that); the linear-tyre filter misses the force's fall-off (RMS
-    1.5 mrad and 0.053 m/s, its c_f, c_r, c_z near -0.1 absorbing part of it). With the
+    curvature of the tyre law over a step (RMS 2.6e-7 rad of beta and 8.2e-6 m/s of e_dot
+    measured, bounds 3-4 times that); the linear-tyre filter misses the force's fall-off
+    (RMS 1.7 mrad and 0.058 m/s, its c_f, c_r, c_z near -0.1 absorbing part of it). With the
     truth's Cf 20 % lower than the filter's model (a wrong cornering stiffness, the tyre law at
     (1 + c_f) alpha) c_f converges to -0.2 (-0.19996 measured)."""
     params = KalmanParams()
@@ -426,3 +435,37 @@ def test_the_estimate_is_predicted_over_the_sensing_delay():
         assert estimate.beta == pytest.approx(states[k, BETA], abs=1e-10)
         assert estimate.lateral_error_rate == pytest.approx(states[k, E_DOT], abs=1e-10)
         assert kf.state == pytest.approx(tuple(states[old]), abs=1e-10)
+
+
+def test_the_speed_tracker_finds_a_constant_acceleration():
+    """Noise-free speeds of a constant acceleration (the tracker's model without jerk): its
+    acceleration converges from the zero prior to the truth (1.5e-10 m/s^2 off after 1 s,
+    1e-13 after 10 s)."""
+    kf = SideslipKalmanFilter(SEDAN, 1.0, KalmanParams(), DT)
+    for step in range(1001):
+        kf.step(10.0 + 1.5 * DT * step, 0.0, 0.0, 0.0, 0.0, 0.0)
+        if step == 100:
+            assert kf.x[ACCELERATION] == pytest.approx(1.5, abs=1e-9)
+    assert kf.x[ACCELERATION] == pytest.approx(1.5, abs=1e-12)
+    assert kf.x[SPEED] == pytest.approx(25.0, abs=1e-9)
+
+
+def test_the_load_transfer_of_the_tracked_acceleration_is_modelled():
+    """The nonlinear drive accelerating at 1.5 m/s^2 from 12 to 24 m/s (front axle 5 % lighter,
+    rear 8 % heavier; curvature amplitude 0.008 1/m, lateral acceleration up to 4.6 m/s^2),
+    noise-free measurements, prior = truth: the speed tracker finds the acceleration within
+    0.1 s, and the Magic Formula filter tracks the truth after 2 s (RMS 1.2e-7 rad of
+    beta and 7.7e-6 m/s of e_dot measured, bounds 4 times that); with no centre-of-gravity
+    height in its model (no load transfer) it does not (0.09 mrad and 0.0066 m/s, its c_f and
+    c_r taking up -0.06 and +0.08)."""
+    params = KalmanParams()
+    t, vx, rho, delta, states = data = nonlinear_drive(SEDAN, 1.0, vx=12.0, duration=8.0, acceleration=1.5,
+                                                       curvature=0.008)
+    errors = {}
+    for name, vehicle in (("transfer", SEDAN), ("none", dataclasses.replace(SEDAN, h_cg=1e-9))):
+        kf = SideslipKalmanFilter(vehicle, 1.0, params, DT)
+        kf.reset(*states[0])
+        estimates, _ = run_filter(kf, data)
+        errors[name] = np.sqrt(np.mean((estimates - states)[200:] ** 2, axis=0))
+    assert errors["transfer"][BETA] < 5e-7 and errors["transfer"][E_DOT] < 3.1e-5, errors
+    assert errors["none"][BETA] > 100 * errors["transfer"][BETA], errors

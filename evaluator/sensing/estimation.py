@@ -26,6 +26,15 @@ unchanged, is then exactly a constant ``c``; a wrong mass ``k m`` is ``c_f = c_r
 stiffness per unit of the filter's mass is the law's; its peak per unit mass is unchanged) and
 ``c_z = 1/k - 1``. With ``tyres="linear"`` ``c_f``, ``c_r`` scale the stiffnesses.
 
+Load transfer (Magic Formula only, as in the nonlinear plant): each axle's law is scaled by
+its load, ``Fz0 -/+ m ax h / L``, at the longitudinal acceleration ``ax`` of a speed tracker
+on the measured speed (:func:`track_speed`; no other signal). At paper_circuit's turn entry
+after 2.5 m/s^2 of acceleration the front axle is 9 % lighter: without it the filter's e_dot
+error from the model alone (the logged truth replayed without noise) was 19 % of e_dot's RMS,
+with the true acceleration 7 %. The tracker's acceleration is noisy (0.05 m/s speed noise)
+and lags the speed profile's steps, and each m/s^2 of it moves the steady-state sideslip by
+about 0.7 mrad in a 3.6 m/s^2 turn: its jerk density trades that against the lag.
+
 Process noise: white lateral and yaw accelerations ``w_a`` [m/s^2] (entering ``beta_dot`` as
 ``w_a/Vx`` and ``e_ddot`` as ``w_a``) and ``w_r`` [rad/s^2], held over a step (per-step variance
 ``density^2 / dt``), and the random walks of the scales.
@@ -51,10 +60,11 @@ of e_ddot at 20 m/s; :class:`evaluator.road.reference_path.PolylinePath`) 48 %; 
 errors of the linear axle stiffnesses instead of an additive acceleration bias 38 % (the
 linear tyres' Magic-Formula shortfall, 0.091 m/s^2 RMS, then had to be absorbed by process
 noise); the Magic Formula, the interval means, the prediction over the delay and the yaw-gain
-state 27 % (ii 30 %), with the sideslip error 0.27 -> 0.12 mrad. One-step residual of the
-design model against the logged truth, in e_ddot: 0.090 m/s^2 RMS (linear tyres, latest
-samples), 0.010 (Magic Formula, means), 0.006 with the load transfer, which the filter does
-not model (it would need the longitudinal acceleration).
+state 27 % (ii 30 %); the load transfer and lower densities 22 % (ii 26 %), with the
+sideslip error 0.27 -> 0.17 mrad. One-step residual of the model against the logged truth,
+in e_ddot: 0.090 m/s^2 RMS (linear tyres, latest samples), 0.010 (Magic Formula, means),
+0.006 with the load transfer at the true acceleration, the rest mostly above 20 Hz (the
+wheel angle's curve within a step).
 
 Measurements: yaw rate ``r``, lateral error ``e`` and, when given, the heading error ``psi_e``
 through the small-angle kinematics ``e_dot = Vx (psi_e + beta)``, i.e. the row
@@ -69,8 +79,8 @@ and input matrices need only ``phi_k(M dt)``, k = 0..3 (``phi_0 = exp``,
 the others follow from ``phi_k = Z phi_(k+1) + I/k!`` (``scipy.linalg.expm`` alone takes 17 us
 on the 8x8 augmented matrix). The filter's step is a numba-compiled law over float vectors
 (:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by the compiled inner loop
-alike: about 0.9 us per step there with two delay steps (0.6 us for the former 6-state
-filter with linear tyres, same process, load 2.7).
+alike: about 1.0 us per step there with two delay steps (0.6 us for the former 6-state
+filter with linear tyres, measured side by side in one process at load 2.7).
 Below ``min_speed`` the model is evaluated at ``min_speed`` (it is singular at ``Vx = 0``).
 """
 
@@ -86,7 +96,7 @@ from numba import njit
 from evaluator.analysis.transfer import BETA, E, E_DOT, R
 from evaluator.errors import ConfigError
 from evaluator.validation import require_friction, require_positive
-from evaluator.vehicle.params import VehicleParams
+from evaluator.vehicle.params import GRAVITY, VehicleParams
 from evaluator.vehicle.plants import static_axle_loads
 from evaluator.vehicle.tyres import magic_formula_factor, magic_formula_force
 
@@ -103,11 +113,14 @@ class KalmanParams:
     yaw_rate_std : yaw-rate measurement noise [rad/s] (a MEMS gyro, about 0.3 deg/s).
     lateral_error_std : lateral-error measurement noise [m] (lane camera or RTK GNSS and map).
     heading_error_std : heading-error measurement noise [rad] (about 0.3 deg).
+    speed_std : speed measurement noise [m/s].
+    jerk_density : density of the white jerk of the speed tracker [m s^-3 Hz^-1/2], whose
+        acceleration gives the load transfer.
     lateral_accel_density : density of the white lateral acceleration ``w_a``
-        [m s^-2 Hz^-1/2] (0.01 m/s^2 per sample at 100 Hz with the default 0.001).
+        [m s^-2 Hz^-1/2] (0.005 m/s^2 per sample at 100 Hz with the default 0.0005).
     yaw_accel_density : density of the white yaw acceleration ``w_r`` [rad s^-2 Hz^-1/2].
     stiffness_scale_density : density of the random walk of each relative axle-stiffness error
-        ``c_f``, ``c_r`` [s^-1/2] (0.01 % per sample at 100 Hz with the default 0.001).
+        ``c_f``, ``c_r`` [s^-1/2] (0.003 % per sample at 100 Hz with the default 0.0003).
     yaw_gain_scale_density : density of the random walk of the relative error ``c_z`` of the
         yaw-acceleration gain ``1/Iz`` [s^-1/2].
     initial_beta_std, initial_yaw_rate_std, initial_lateral_error_rate_std,
@@ -118,26 +131,32 @@ class KalmanParams:
     Notes
     -----
     The densities were chosen on paper_circuit in closed loop (smc and ii, seeds 0-2, the
-    nonlinear plant, the sensors' default noise and 20 ms delay, the Magic Formula filter;
-    range of the RMS e_dot error as a share of e_dot's RMS, nominal / Cf -40 % / Cf +40 % /
-    m -40 % / m +40 % in the controller's and filter's model): 27-31 / 26-33 / 20-22 / 14-21 /
-    27-34 % with the defaults (sideslip error 0.09-0.12 / 0.14-0.27 / 0.09-0.12 / 0.19-0.24 /
-    0.18-0.33 mrad); 26-32 / 27-34 / 18-23 / 13-21 / 30-38 % with 0.001 for ``w_r``; 30-37 /
-    29-35 / 23-26 / 16-23 / 30-38 % with 0.003 for the stiffness scales (slower scales track a
-    wrong Cf worse, faster ones let noise in); 31-38 / 29-34 / 25-27 / 17-23 / 29-34 % with
-    0.003 for every density. The yaw-gain state takes up a wrong mass: without it (and with the
-    Magic Formula scaling the force instead of the slip) m +40 % gave 38-57 %. The former
-    linear-tyre filter (densities 0.003, 0.003, 0.01, no ``c_z``) gave 35-42 / 33-38 / 28-32 /
-    36-42 / 57-68 % (sideslip 0.26-0.33 / 0.24-0.78 / 0.21-0.38 / 1.1-1.6 / 1.2-3.7 mrad).
+    nonlinear plant, the sensors' default noise and 20 ms delay, the Magic Formula filter with
+    the load transfer; range of the RMS e_dot error as a share of e_dot's RMS, nominal / Cf
+    -40 % / Cf +40 % / m -40 % / m +40 % in the controller's and filter's model): 22-28 / 21-26
+    / 17-20 / 13-19 / 21-26 % with the defaults (sideslip error 0.13-0.17 / 0.11-0.17 /
+    0.13-0.20 / 0.24-0.38 / 0.13-0.17 mrad); with ``w_r`` 0.0007: 22-28 / 21-28 / 17-20 / 13-19
+    / 21-27 %; with 0.0005 for the scales 23-29 / 22-27 / 18-20 / 13-19 / 22-26 %; with the
+    jerk density 3 (less noise in the load transfer, more lag) 23-28 / 21-28 / 17-20 / 13-19 /
+    22-27 % and sideslip 0.11-0.15 mrad nominally, 10: 23-28 % and 0.18-0.22 mrad, 30: 0.33-0.36
+    mrad; with 0.001 / 0.002 / 0.001 / 0.001 (the defaults before the load transfer) 26-32 %.
+    Before the load transfer, with 0.001 / 0.002 / 0.001 / 0.001: 27-31 / 26-33 / 20-22 /
+    14-21 / 27-34 %; 31-38 % nominally with 0.003 for every density. The yaw-gain state takes
+    up a wrong mass: without it (and with the Magic Formula scaling the force instead of the
+    slip) m +40 % gave 38-57 %. The former linear-tyre filter (densities 0.003, 0.003, 0.01, no
+    ``c_z``) gave 35-42 / 33-38 / 28-32 / 36-42 / 57-68 % (sideslip 0.26-0.33 / 0.24-0.78 /
+    0.21-0.38 / 1.1-1.6 / 1.2-3.7 mrad).
     """
 
     yaw_rate_std: float = 0.005
     lateral_error_std: float = 0.02
     heading_error_std: float = 0.005
-    lateral_accel_density: float = 0.001
-    yaw_accel_density: float = 0.002
-    stiffness_scale_density: float = 0.001
-    yaw_gain_scale_density: float = 0.001
+    speed_std: float = 0.05
+    jerk_density: float = 5.0
+    lateral_accel_density: float = 0.0005
+    yaw_accel_density: float = 0.001
+    stiffness_scale_density: float = 0.0003
+    yaw_gain_scale_density: float = 0.0003
     initial_beta_std: float = 0.02
     initial_yaw_rate_std: float = 0.05
     initial_lateral_error_rate_std: float = 0.5
@@ -207,8 +226,8 @@ def _phi_down(z00: float, z01: float, z10: float, z11: float, phi: tuple[float, 
 # Indices of the filter's constant vector (:meth:`SideslipKalmanFilter.constants`).
 (K_CF_M, K_CR_M, K_CF_IZ, K_CR_IZ, K_LF, K_LR, K_ACCEL_VAR, K_YAW_ACCEL_VAR, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR,
  K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR, K_SCALE_VAR, K_YAW_GAIN_VAR, K_M_IZ, K_MAGIC, K_PEAK_F, K_B_F, K_C_F,
- K_E_F, K_PEAK_R, K_B_R, K_C_R, K_E_R) = range(25)
-CONSTANTS_SIZE = 25
+ K_E_F, K_PEAK_R, K_B_R, K_C_R, K_E_R, K_TRANSFER_F, K_TRANSFER_R, K_SPEED_VAR, K_JERK_VAR) = range(29)
+CONSTANTS_SIZE = 29
 FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE = 4, 5, 6
 """Indices of the relative errors ``c_f``, ``c_r`` of the axle forces and ``c_z`` of the
 yaw-acceleration gain ``1/Iz`` in the filter state."""
@@ -216,8 +235,12 @@ STATE_SIZE = 7
 """Filter states: the design model's BETA, R, E_DOT, E, then FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE."""
 HELD_SPEED, HELD_STEER, HELD_HEADING_RATE = 7, 8, 9
 """Indices of the inputs of the previous call in the state vector (not filter states)."""
-X_SIZE = 10
-"""Length of the state vector: the STATE_SIZE filter states, then the previous call's inputs."""
+(SPEED, ACCELERATION, SPEED_VAR, SPEED_ACCELERATION_COV, ACCELERATION_VAR) = range(10, 15)
+"""Indices of the speed tracker (:func:`track_speed`) in the state vector: its speed [m/s] and
+acceleration [m/s^2] and their covariance."""
+X_SIZE = 15
+"""Length of the state vector: the STATE_SIZE filter states, the previous call's inputs, the
+speed tracker."""
 COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
 """The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
 TYRE_MODELS = ("linear", "magic_formula")
@@ -292,13 +315,34 @@ def axle_acceleration(k: np.ndarray, alpha: float, rear: bool) -> tuple[float, f
 
 
 @njit(cache=True)
+def track_speed(k: np.ndarray, x: np.ndarray, speed: float, started: bool) -> None:
+    """Kalman filter of the speed and longitudinal acceleration from the measured ``speed``
+    [m/s] (a constant acceleration over a step driven by white jerk of density
+    ``sqrt(K_JERK_VAR)``), in place in ``x``; the first call sets the speed and a zero
+    acceleration with the prior spread of the measurement and 2 m/s^2."""
+    if not started:
+        x[SPEED], x[ACCELERATION] = speed, 0.0
+        x[SPEED_VAR], x[SPEED_ACCELERATION_COV], x[ACCELERATION_VAR] = k[K_SPEED_VAR], 0.0, 4.0
+        return
+    dt, q = k[K_DT], k[K_JERK_VAR]
+    p00 = x[SPEED_VAR] + 2.0 * dt * x[SPEED_ACCELERATION_COV] + dt * dt * x[ACCELERATION_VAR] + q * dt**3 / 3.0
+    p01 = x[SPEED_ACCELERATION_COV] + dt * x[ACCELERATION_VAR] + q * dt * dt / 2.0
+    p11 = x[ACCELERATION_VAR] + q * dt
+    v = x[SPEED] + dt * x[ACCELERATION]
+    s = p00 + k[K_SPEED_VAR]
+    innovation = speed - v
+    x[SPEED], x[ACCELERATION] = v + p00 / s * innovation, x[ACCELERATION] + p01 / s * innovation
+    x[SPEED_VAR], x[SPEED_ACCELERATION_COV], x[ACCELERATION_VAR] = p00 - p00 * p00 / s, p01 - p00 * p01 / s, p11 - p01 * p01 / s
+
+
+@njit(cache=True)
 def linearised(k: np.ndarray, x: np.ndarray, vx: float, delta: float):
     """The model over one step at the estimate ``x``, speed ``vx`` [m/s] and wheel angle
     ``delta`` [rad], linearised in the slips (an extended Kalman filter): ``(Phi, Gamma)`` of
     :func:`transition` at the tangent stiffnesses, the held lateral and yaw accelerations
     ``(u_a, u_r)`` [m/s^2, rad/s^2] by which the axle forces differ from their tangents through
-    the origin, and the columns of ``c_f``, ``c_r``, ``c_z`` as ``(lateral, yaw)``
-    accelerations per unit (to be mapped through the ``w_a``, ``w_r`` columns of ``Gamma``).
+    the origin, and the tangents ``(front, front slope, rear, rear slope)``: each axle's force
+    per unit mass [m/s^2] and its slope per unit of its slip [m/s^2/rad] (:func:`scale_columns`).
 
     The axle force at the slip ``alpha`` is the tyre law's at ``(1 + c) alpha``: a wrong
     cornering stiffness, whose peak force is unchanged, is ``c``."""
@@ -308,19 +352,45 @@ def linearised(k: np.ndarray, x: np.ndarray, vx: float, delta: float):
     gf, gr, gz = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE]
     front, front_slope = axle_acceleration(k, gf * front_slip, False)
     rear, rear_slope = axle_acceleration(k, gr * rear_slip, True)
-    if k[K_MAGIC] != 0.0:  # the plant's front force acts along the wheel
-        projection = math.cos(delta)
-        front, front_slope = front * projection, front_slope * projection
+    if k[K_MAGIC] != 0.0:
+        # The load transfer m ax h / L at the tracked acceleration scales the peak and the
+        # slope of each axle's law (the stiffness is proportional to the load); the front
+        # force acts along the wheel.
+        front_share = (1.0 - k[K_TRANSFER_F] * x[ACCELERATION]) * math.cos(delta)
+        rear_share = 1.0 + k[K_TRANSFER_R] * x[ACCELERATION]
+        front, front_slope = front * front_share, front_slope * front_share
+        rear, rear_slope = rear * rear_share, rear_slope * rear_share
     phi, gamma = transition(k, vx, gf * front_slope / k[K_CF_M] - 1.0, gr * rear_slope / k[K_CR_M] - 1.0,
                             x[YAW_GAIN_SCALE])
     front_offset = front - gf * front_slope * front_slip
     rear_offset = rear - gr * rear_slope * rear_slip
     m_iz = k[K_M_IZ]
     held = (front_offset + rear_offset, gz * m_iz * (lf * front_offset - lr * rear_offset))
-    front_column, rear_column = front_slope * front_slip, rear_slope * rear_slip
-    columns = ((front_column, gz * m_iz * lf * front_column), (rear_column, -gz * m_iz * lr * rear_column),
-               (0.0, m_iz * (lf * front - lr * rear)))
-    return phi, gamma, held, columns
+    return phi, gamma, held, (front, gf * front_slope, rear, gr * rear_slope)
+
+
+@njit(cache=True)
+def scale_columns(k: np.ndarray, x: np.ndarray, before: np.ndarray, vx: float, delta: float,
+                  tangents: tuple[float, float, float, float]):
+    """The columns of ``c_f``, ``c_r``, ``c_z`` in the Jacobian of a step, as ``(lateral,
+    yaw)`` accelerations per unit (mapped through the ``w_a``, ``w_r`` columns of ``Gamma``):
+    the tangent forces' derivatives at the step's midpoint, the mean of the states ``before``
+    and ``x`` after it (second order; at the start of the step the columns were 2-11 % off a
+    finite difference of the step)."""
+    lf, lr = k[K_LF], k[K_LR]
+    beta, r = 0.5 * (before[BETA] + x[BETA]), 0.5 * (before[R] + x[R])
+    front_slip = delta - beta - lf * r / vx
+    rear_slip = -beta + lr * r / vx
+    front_start = delta - before[BETA] - lf * before[R] / vx
+    rear_start = -before[BETA] + lr * before[R] / vx
+    front, front_slope, rear, rear_slope = tangents
+    front_mid = front + front_slope * (front_slip - front_start)
+    rear_mid = rear + rear_slope * (rear_slip - rear_start)
+    gf, gr, gz = 1.0 + before[FRONT_SCALE], 1.0 + before[REAR_SCALE], 1.0 + before[YAW_GAIN_SCALE]
+    front_column, rear_column = front_slope / gf * front_slip, rear_slope / gr * rear_slip  # d/dc of a((1 + c) alpha)
+    m_iz = k[K_M_IZ]
+    return ((front_column, gz * m_iz * lf * front_column), (rear_column, -gz * m_iz * lr * rear_column),
+            (0.0, m_iz * (lf * front_mid - lr * rear_mid)))
 
 
 @njit(cache=True)
@@ -341,7 +411,10 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
     prior estimate, the scales held; ``P = F P F^T + Gamma_w Q Gamma_w^T`` plus the random-walk
     steps of ``c_f``, ``c_r`` (``K_SCALE_VAR``) and ``c_z`` (``K_YAW_GAIN_VAR``). ``F`` is
     ``Phi`` with the columns of the scales. Returns the linearisation ``(Phi, Gamma, held)``."""
-    phi, gamma, held, columns = linearised(k, x, vx, delta)
+    phi, gamma, held, tangents = linearised(k, x, vx, delta)
+    before = x[:STATE_SIZE].copy()
+    propagate(x, phi, gamma, held, delta, rho)
+    columns = scale_columns(k, x, before, vx, delta, tangents)
     n = STATE_SIZE
     F = np.zeros((n, n))
     for i in range(4):
@@ -351,7 +424,6 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
             F[i, FRONT_SCALE + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
     for c in range(FRONT_SCALE, n):
         F[c, c] = 1.0
-    propagate(x, phi, gamma, held, delta, rho)
     T = np.zeros((n, n))  # F P
     for i in range(n):
         for j in range(n):
@@ -411,6 +483,7 @@ def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: 
     remember the inputs. Returns ``(beta, e_dot)`` predicted from the filtered state over the
     samples ``steer_since`` [rad] of the wheel angle taken after the measurements' instant
     (the sensing delay), the speed and heading rate held; the filtered ones when there are none."""
+    track_speed(k, x, vx, started)
     if started:
         phi, gamma, held = predict(k, x, P, max(0.5 * (x[HELD_SPEED] + vx), k[K_MIN_SPEED]),
                                    0.5 * (x[HELD_STEER] + delta), 0.5 * (x[HELD_HEADING_RATE] + rho))
@@ -475,6 +548,8 @@ class SideslipKalmanFilter:
         # The Magic Formula of evaluator.vehicle.tyres at the static loads of the filter's mass,
         # per unit of that mass: the peak mu Fz0 / m [m/s^2], the slope at zero slip mu C / m.
         k[K_MAGIC] = 1.0 if tyres == "magic_formula" else 0.0
+        k[K_TRANSFER_F], k[K_TRANSFER_R] = v.h_cg / (GRAVITY * v.Lr), v.h_cg / (GRAVITY * v.Lf)  # per m/s^2
+        k[K_SPEED_VAR], k[K_JERK_VAR] = params.speed_std**2, params.jerk_density**2
         loads = static_axle_loads(v.m, v.Lf, v.Lr)
         for (peak, b, c, e), load, stiffness, shape in ((K_PEAK_F, K_B_F, K_C_F, K_E_F), loads[0], v.Cf, v.tyre_front), (
                 (K_PEAK_R, K_B_R, K_C_R, K_E_R), loads[1], v.Cr, v.tyre_rear):

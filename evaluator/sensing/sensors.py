@@ -133,5 +133,5 @@ def make_sensors(mode: str, noise: SensorNoise, rng: np.random.Generator, dt: fl
     if mode == "estimated":
         estimator = SideslipKalmanFilter(model.vehicle, model.mu, KalmanParams(
             yaw_rate_std=max(noise.yaw_rate_std, 1e-4), lateral_error_std=max(noise.lateral_error_std, 1e-4),
-            heading_error_std=max(noise.heading_error_std, 1e-4)), dt)
+            heading_error_std=max(noise.heading_error_std, 1e-4), speed_std=max(noise.speed_std, 1e-4)), dt)
     return Sensors(mode, noise, rng, dt, estimator)
