@@ -186,9 +186,12 @@ def run_cosim(config: RunConfig, raise_user_errors: bool = False) -> RunResult:
         if session is not None:
             session.close()
     if ego is not None:
-        rows = ego.rows
-        frame = pd.DataFrame(np.concatenate((ego.log[:rows], cosim_log[:rows]), axis=1),
-                             columns=list(ego.columns + COSIM_COLUMNS))
+        # One copy into column-major values that the frame keeps (pandas copies an array it is
+        # given unless told not to: a concatenation and that copy cost twice as much).
+        rows, width = ego.rows, ego.log.shape[1]
+        values = np.empty((width + len(COSIM_COLUMNS), rows))
+        values[:width], values[width:] = ego.log[:rows].T, cosim_log[:rows].T
+        frame = pd.DataFrame(values.T, columns=list(ego.columns + COSIM_COLUMNS), copy=False)
     else:
         frame = pd.DataFrame()
     return RunResult(status, message, frame, time.perf_counter() - started, t, trace)
