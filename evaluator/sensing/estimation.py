@@ -79,8 +79,9 @@ and input matrices need only ``phi_k(M dt)``, k = 0..3 (``phi_0 = exp``,
 the others follow from ``phi_k = Z phi_(k+1) + I/k!`` (``scipy.linalg.expm`` alone takes 17 us
 on the 8x8 augmented matrix). The filter's step is a numba-compiled law over float vectors
 (:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by the compiled inner loop
-alike: about 1.0 us per step there with two delay steps (0.6 us for the former 6-state
-filter with linear tyres, measured side by side in one process at load 2.7).
+alike: about 0.6 us per step there with two delay steps, as for the former 6-state filter
+with linear tyres (measured side by side in one process at load 2.6; 1.0 us with the dense
+``F P F^T`` and a scratch array per call instead of the block update and one scratch).
 Below ``min_speed`` the model is evaluated at ``min_speed`` (it is singular at ``Vx = 0``).
 """
 
@@ -243,6 +244,8 @@ X_SIZE = 15
 speed tracker."""
 COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
 """The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
+WORK_SIZE = 40
+"""Scratch of one :func:`kalman_step` (:func:`predict`'s blocks, :func:`correct`'s ``P h``)."""
 TYRE_MODELS = ("linear", "magic_formula")
 """The filter's axle force laws: the design model's, Tagne (1), or the Magic Formula."""
 
@@ -370,23 +373,22 @@ def linearised(k: np.ndarray, x: np.ndarray, vx: float, delta: float):
 
 
 @njit(cache=True)
-def scale_columns(k: np.ndarray, x: np.ndarray, before: np.ndarray, vx: float, delta: float,
+def scale_columns(k: np.ndarray, x: np.ndarray, beta: float, yaw_rate: float, vx: float, delta: float,
                   tangents: tuple[float, float, float, float]):
-    """The columns of ``c_f``, ``c_r``, ``c_z`` in the Jacobian of a step, as ``(lateral,
-    yaw)`` accelerations per unit (mapped through the ``w_a``, ``w_r`` columns of ``Gamma``):
-    the tangent forces' derivatives at the step's midpoint, the mean of the states ``before``
-    and ``x`` after it (second order; at the start of the step the columns were 2-11 % off a
-    finite difference of the step)."""
+    """The columns of ``c_f``, ``c_r``, ``c_z`` in the Jacobian of a step from the sideslip
+    ``beta`` [rad] and yaw rate ``yaw_rate`` [rad/s] to the state ``x`` (its scales still
+    those of the step), as ``(lateral, yaw)`` accelerations per unit (mapped through the
+    ``w_a``, ``w_r`` columns of ``Gamma``): the tangent forces' derivatives at the step's
+    midpoint (second order; at the start of the step the columns were 2-11 % off a finite
+    difference of the step)."""
     lf, lr = k[K_LF], k[K_LR]
-    beta, r = 0.5 * (before[BETA] + x[BETA]), 0.5 * (before[R] + x[R])
-    front_slip = delta - beta - lf * r / vx
-    rear_slip = -beta + lr * r / vx
-    front_start = delta - before[BETA] - lf * before[R] / vx
-    rear_start = -before[BETA] + lr * before[R] / vx
+    mid_beta, mid_r = 0.5 * (beta + x[BETA]), 0.5 * (yaw_rate + x[R])
+    front_slip = delta - mid_beta - lf * mid_r / vx
+    rear_slip = -mid_beta + lr * mid_r / vx
     front, front_slope, rear, rear_slope = tangents
-    front_mid = front + front_slope * (front_slip - front_start)
-    rear_mid = rear + rear_slope * (rear_slip - rear_start)
-    gf, gr, gz = 1.0 + before[FRONT_SCALE], 1.0 + before[REAR_SCALE], 1.0 + before[YAW_GAIN_SCALE]
+    front_mid = front + front_slope * (front_slip - (delta - beta - lf * yaw_rate / vx))
+    rear_mid = rear + rear_slope * (rear_slip - (-beta + lr * yaw_rate / vx))
+    gf, gr, gz = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE]
     front_column, rear_column = front_slope / gf * front_slip, rear_slope / gr * rear_slip  # d/dc of a((1 + c) alpha)
     m_iz = k[K_M_IZ]
     return ((front_column, gz * m_iz * lf * front_column), (rear_column, -gz * m_iz * lr * rear_column),
@@ -396,51 +398,58 @@ def scale_columns(k: np.ndarray, x: np.ndarray, before: np.ndarray, vx: float, d
 @njit(cache=True)
 def propagate(x: np.ndarray, phi, gamma, held: tuple[float, float], delta: float, rho: float) -> None:
     """``x[:4] = Phi x[:4] + Gamma (delta, rho, u_a, u_r)`` in place (:func:`linearised`)."""
-    old = x[:4].copy()
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for i in range(4):
-        value = gamma[i][0] * delta + gamma[i][1] * rho + gamma[i][2] * held[0] + gamma[i][3] * held[1]
-        for j in range(4):
-            value += phi[i][j] * old[j]
-        x[i] = value
+        x[i] = (gamma[i][0] * delta + gamma[i][1] * rho + gamma[i][2] * held[0] + gamma[i][3] * held[1]
+                + phi[i][0] * x0 + phi[i][1] * x1 + phi[i][2] * x2 + phi[i][3] * x3)
 
 
 @njit(cache=True)
-def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float):
+def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float, rho: float, work: np.ndarray):
     """Time update in place over one step with the held speed ``vx`` [m/s], wheel angle
     ``delta`` [rad] and heading rate ``rho`` [1/m]: ``x`` through :func:`linearised` at the
     prior estimate, the scales held; ``P = F P F^T + Gamma_w Q Gamma_w^T`` plus the random-walk
     steps of ``c_f``, ``c_r`` (``K_SCALE_VAR``) and ``c_z`` (``K_YAW_GAIN_VAR``). ``F`` is
-    ``Phi`` with the columns of the scales. Returns the linearisation ``(Phi, Gamma, held)``."""
+    ``[[Phi, C], [0, I]]`` with ``C`` the columns of the scales, so with ``P = [[A, B], [B^T,
+    D]]`` the update is ``A = (Phi A + C B^T) Phi^T + G C^T``, ``B = G = Phi B + C D``, ``D``
+    unchanged (``work``: scratch of WORK_SIZE). Returns the linearisation ``(Phi, Gamma, held)``."""
     phi, gamma, held, tangents = linearised(k, x, vx, delta)
-    before = x[:STATE_SIZE].copy()
+    beta, yaw_rate = x[BETA], x[R]
     propagate(x, phi, gamma, held, delta, rho)
-    columns = scale_columns(k, x, before, vx, delta, tangents)
-    n = STATE_SIZE
-    F = np.zeros((n, n))
+    columns = scale_columns(k, x, beta, yaw_rate, vx, delta, tangents)
+    n, d = STATE_SIZE, FRONT_SCALE  # d design-model states, then the scales
+    # work: C (4x3), G (4x3), Phi A + C B^T (4x4), row-major
     for i in range(4):
-        for j in range(4):
-            F[i, j] = phi[i][j]
         for c in range(3):
-            F[i, FRONT_SCALE + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
-    for c in range(FRONT_SCALE, n):
-        F[c, c] = 1.0
-    T = np.zeros((n, n))  # F P
-    for i in range(n):
-        for j in range(n):
+            work[3 * i + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
+    for i in range(4):
+        for c in range(3):
             value = 0.0
-            for m in range(n):
-                value += F[i, m] * P[m * n + j]
-            T[i, j] = value
+            for m in range(4):
+                value += phi[i][m] * P[m * n + d + c]
+            for m in range(3):
+                value += work[3 * i + m] * P[(d + m) * n + d + c]
+            work[12 + 3 * i + c] = value
+        for j in range(4):
+            value = 0.0
+            for m in range(4):
+                value += phi[i][m] * P[m * n + j]
+            for m in range(3):
+                value += work[3 * i + m] * P[(d + m) * n + j]
+            work[24 + 4 * i + j] = value
     qa, qr = k[K_ACCEL_VAR], k[K_YAW_ACCEL_VAR]
-    for i in range(n):
-        for j in range(i, n):
-            value = 0.0
-            for m in range(n):
-                value += T[i, m] * F[j, m]
-            if i < 4 and j < 4:
-                value += qa * gamma[i][2] * gamma[j][2] + qr * gamma[i][3] * gamma[j][3]
+    for i in range(4):
+        for j in range(i, 4):
+            value = qa * gamma[i][2] * gamma[j][2] + qr * gamma[i][3] * gamma[j][3]
+            for m in range(4):
+                value += work[24 + 4 * i + m] * phi[j][m]
+            for m in range(3):
+                value += work[12 + 3 * i + m] * work[3 * j + m]
             P[i * n + j] = value
             P[j * n + i] = value
+        for c in range(3):
+            P[i * n + d + c] = work[12 + 3 * i + c]
+            P[(d + c) * n + i] = work[12 + 3 * i + c]
     P[FRONT_SCALE * n + FRONT_SCALE] += k[K_SCALE_VAR]
     P[REAR_SCALE * n + REAR_SCALE] += k[K_SCALE_VAR]
     P[YAW_GAIN_SCALE * n + YAW_GAIN_SCALE] += k[K_YAW_GAIN_VAR]
@@ -449,10 +458,10 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
 
 @njit(cache=True)
 def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float, float],
-            measured: float, variance: float) -> None:
-    """Scalar measurement update in place with the row ``h`` [STATE_SIZE]."""
+            measured: float, variance: float, ph: np.ndarray) -> None:
+    """Scalar measurement update in place with the row ``h`` [STATE_SIZE] (``ph``: scratch of
+    STATE_SIZE)."""
     n = STATE_SIZE
-    ph = np.zeros(n)
     for i in range(n):
         value = 0.0
         for j in range(n):
@@ -484,20 +493,22 @@ def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: 
     samples ``steer_since`` [rad] of the wheel angle taken after the measurements' instant
     (the sensing delay), the speed and heading rate held; the filtered ones when there are none."""
     track_speed(k, x, vx, started)
+    work = np.empty(WORK_SIZE)
     if started:
         phi, gamma, held = predict(k, x, P, max(0.5 * (x[HELD_SPEED] + vx), k[K_MIN_SPEED]),
-                                   0.5 * (x[HELD_STEER] + delta), 0.5 * (x[HELD_HEADING_RATE] + rho))
+                                   0.5 * (x[HELD_STEER] + delta), 0.5 * (x[HELD_HEADING_RATE] + rho), work)
     x[HELD_SPEED], x[HELD_STEER], x[HELD_HEADING_RATE] = vx, delta, rho
     vx = max(vx, k[K_MIN_SPEED])
-    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR])
-    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR])
+    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR], work)
+    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR], work)
     if use_heading:
         # psi_e = e_dot/vx - beta (small angles).
-        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR])
+        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR], work)
     if not started or len(steer_since) == 0:
         return x[BETA], x[E_DOT]
     # The linearisation of the step just predicted, reused over the delay (a few steps).
-    ahead = x[:4].copy()
+    ahead = work  # its first four entries
+    ahead[:4] = x[:4]
     previous = delta
     for sample in steer_since:
         propagate(ahead, phi, gamma, held, 0.5 * (previous + sample), rho)
