@@ -469,3 +469,22 @@ def test_the_load_transfer_of_the_tracked_acceleration_is_modelled():
         errors[name] = np.sqrt(np.mean((estimates - states)[200:] ** 2, axis=0))
     assert errors["transfer"][BETA] < 5e-7 and errors["transfer"][E_DOT] < 3.1e-5, errors
     assert errors["none"][BETA] > 100 * errors["transfer"][BETA], errors
+
+
+def test_the_sensors_filter_models_the_tyres_of_the_plant():
+    """The linear plant's tyres are the design model's: its estimator's law is linear; the
+    nonlinear plant's estimator has the Magic Formula (the force at 0.1 rad of slip is below
+    the linear law's)."""
+    from controllers.base import ControllerModel
+    from evaluator.sensing.estimation import axle_acceleration
+    from evaluator.sensing.sensors import SensorNoise, make_sensors
+
+    model = ControllerModel(SEDAN, 1.0)
+    forces = {}
+    for plant in ("linear", "nonlinear"):
+        estimator = make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, plant).estimator
+        forces[plant] = axle_acceleration(estimator.constants, 0.1, False)[0]
+    assert forces["linear"] == pytest.approx(0.1 * SEDAN.Cf / SEDAN.m, rel=1e-12)
+    assert forces["nonlinear"] < 0.9 * forces["linear"]
+    with pytest.raises(ConfigError, match="unknown plant model 'rigid'; allowed: linear, nonlinear"):
+        make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, "rigid")

@@ -16,7 +16,10 @@ Formula of :func:`evaluator.vehicle.tyres.magic_formula_force` with the filter's
 of the car (the controller's parameters: its ``Cf``, ``Cr``, its mass through the static
 loads, the tyre shapes of its preset), its front force along the wheel: a car's estimator may
 model the tyres it has, and a model error of the controller is still what the filter believes
-(``Cf`` -40 % makes its law 40 % softer). The axle force at the slip ``alpha`` is the law's at
+(``Cf`` -40 % makes its law 40 % softer); the sensors give the linear plant a linear-tyre filter
+(:data:`evaluator.sensing.sensors.FILTER_TYRES`: on paper_circuit, smc and ii seeds 0-1, the
+Magic Formula filter on the linear plant had 49-60 % of e_dot's RMS, the linear one 19-23 %).
+The axle force at the slip ``alpha`` is the law's at
 ``(1 + c_f) alpha`` (``(1 + c_r) alpha`` at the rear); ``c_f``, ``c_r`` and ``c_z``, the
 relative error of the yaw-acceleration gain ``1/Iz``, are random-walk states, so the filter
 is an extended Kalman filter, linearised in the slips at its estimate every step: the

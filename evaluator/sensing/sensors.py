@@ -124,14 +124,23 @@ class Sensors:
         return Measurement(truth.t, vx, yaw_rate, beta, lateral_error, lateral_error_rate, heading_error)
 
 
+FILTER_TYRES = {"linear": "linear", "nonlinear": "magic_formula"}
+"""The Kalman filter's tyre law for each plant model: the car's estimator models the kind of
+tyres the car has (the linear plant's are the design model's, Tagne (1))."""
+
+
 def make_sensors(mode: str, noise: SensorNoise, rng: np.random.Generator, dt: float,
-                 model: ControllerModel) -> Sensors:
+                 model: ControllerModel, plant: str = "nonlinear") -> Sensors:
     """Sensors of ``mode``; in mode ``estimated`` with a Kalman filter built on ``model`` (the
-    controller's model of the car) at the controller step ``dt`` [s], its measurement noise
-    set to the sensors' (a zero standard deviation is floored at 1e-4 of the unit)."""
+    controller's model of the car) with the tyre law of ``plant`` (FILTER_TYRES) at the
+    controller step ``dt`` [s], its measurement noise set to the sensors' (a zero standard
+    deviation is floored at 1e-4 of the unit)."""
     estimator = None
     if mode == "estimated":
+        if plant not in FILTER_TYRES:
+            raise ConfigError(f"unknown plant model {plant!r}; allowed: {', '.join(FILTER_TYRES)}")
         estimator = SideslipKalmanFilter(model.vehicle, model.mu, KalmanParams(
             yaw_rate_std=max(noise.yaw_rate_std, 1e-4), lateral_error_std=max(noise.lateral_error_std, 1e-4),
-            heading_error_std=max(noise.heading_error_std, 1e-4), speed_std=max(noise.speed_std, 1e-4)), dt)
+            heading_error_std=max(noise.heading_error_std, 1e-4), speed_std=max(noise.speed_std, 1e-4)), dt,
+            tyres=FILTER_TYRES[plant])
     return Sensors(mode, noise, rng, dt, estimator)
