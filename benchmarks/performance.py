@@ -18,10 +18,16 @@ machine load; the load average is printed with the figures. Figures:
     the processes' CPU time (``getrusage(RUSAGE_CHILDREN)``: user + system, which the other
     users of the machine disturb less);
   - *in-process*: ``T`` is one call of the tree's own ``evaluate run`` entry point
-    (``evaluator.cli.main``: the run, its KPIs, the Parquet file and the run record) in one
-    process after a warm-up run, ``--repeats`` (default 5) pairs, median and range;
+    (``evaluator.cli.main``: the run, its KPIs, the Parquet file and the run record) after a
+    warm-up run, ``--repeats`` (default 5) pairs split over three processes per tree, the
+    trees alternating; median of the pairs' differences and the range of their factors;
   - *run only*: the same calls' own run time (the ``wall_time`` KPI of the run record, the
     co-simulation loop without the KPIs and the files), median and range.
+
+  Each figure also comes "by minima": the fastest long sample minus the fastest short one.
+  Other users of the machine only add time, so under load that estimate is the steadier one
+  (it assumes the least disturbed samples are about as undisturbed); on a quiet machine the
+  two agree.
 - ``traffic``: highway_curves (about 100 vehicles) for 60 s, ``ii`` with ideal sensing,
   traffic-aware (with the paper's sensing the ego meets the traffic before 60 s): a process
   times the evaluator's run (``run_cosim``) and SUMO alone on the same network, traffic, step
@@ -137,6 +143,13 @@ def _factor(simulated: float, costs: list[float]) -> str:
     return f"{simulated / median:.0f}x ({factors[0]:.0f}-{factors[-1]:.0f})"
 
 
+def _minima_factor(simulated: float, shorts: list[float], longs: list[float]) -> str:
+    """Real-time factor of the difference of the fastest long and the fastest short sample:
+    the load of the machine only adds time, so each minimum is the least disturbed sample."""
+    cost = min(longs) - min(shorts)
+    return f"{simulated / cost:.0f}x by minima" if cost > 0 else "negative by minima (noise)"
+
+
 def _paired_factor(simulated: float, costs: list[float]) -> str:
     """Real-time factor of the median of the pairs' cost differences, with the factors of
     their lower and upper quartiles (the middle half of the pairs; a difference at or below
@@ -179,6 +192,7 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
                 order = (10.0, 90.0) if pair % 2 == 0 else (90.0, 10.0)
                 runs = {duration: evaluate_run(trees[label], work, controller, extra, duration) for duration in order}
                 samples[label].append((runs[10.0], runs[90.0]))
+        simulated_of = {}
         for label in present:
             short, long = samples[label][0]
             simulated = long[2] - short[2]
@@ -186,22 +200,40 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
                 for kind in ("process", "in-process", "run only"):
                     rows.setdefault(f"ego {kind}: {label_of}", {})[label] = _failed(long[3])
                 continue
-            wall = [b[0] - a[0] for a, b in samples[label]]
-            cpu = [b[1] - a[1] for a, b in samples[label]]
-            rows.setdefault(f"ego process: {label_of}", {})[label] = (
-                f"{_paired_factor(simulated, wall)} wall, {_paired_factor(simulated, cpu)} CPU")
-            argv = run_argv(controller, extra, 0.0, work / "inproc")
-            argv[argv.index("--duration") + 1] = "DURATION"
-            _, _, out = timed([sys.executable, "-c", MEASURE_IN_PROCESS, json.dumps(argv), str(repeats)],
-                              trees[label], work)
-            calls = json.loads(out.strip().splitlines()[-1])
-            simulated = calls[0][1][3] - calls[0][0][3]
-            rows.setdefault(f"ego in-process: {label_of}", {})[label] = (
-                f"{_factor(simulated, [b[0] - a[0] for a, b in calls])} wall, "
-                f"{_factor(simulated, [b[1] - a[1] for a, b in calls])} CPU")
+            simulated_of[label] = simulated
+            figures = []
+            for clock, name in ((1, "CPU"), (0, "wall")):
+                shorts, longs = [a[clock] for a, _ in samples[label]], [b[clock] for _, b in samples[label]]
+                figures.append(f"{name}: {_minima_factor(simulated, shorts, longs)}, "
+                               f"{_paired_factor(simulated, [b - a for a, b in zip(shorts, longs)])}")
+            rows.setdefault(f"ego process: {label_of}", {})[label] = "; ".join(figures)
+        argv = run_argv(controller, extra, 0.0, work / "inproc")
+        argv[argv.index("--duration") + 1] = "DURATION"
+        calls: dict[str, list] = {label: [] for label in present}
+        for share in (repeats // IN_PROCESS_ROUNDS + (i < repeats % IN_PROCESS_ROUNDS) for i in range(IN_PROCESS_ROUNDS)):
+            for label in (label for label in present if share and label in simulated_of):
+                _, _, out = timed([sys.executable, "-c", MEASURE_IN_PROCESS, json.dumps(argv), str(share)],
+                                  trees[label], work)
+                calls[label] += json.loads(out.strip().splitlines()[-1])
+        for label in (label for label in present if label in simulated_of):
+            pairs_of = calls[label]
+            simulated = pairs_of[0][1][3] - pairs_of[0][0][3]
+            figures = []
+            for clock, name in ((1, "CPU"), (0, "wall")):
+                shorts, longs = [a[clock] for a, _ in pairs_of], [b[clock] for _, b in pairs_of]
+                figures.append(f"{name}: {_minima_factor(simulated, shorts, longs)}, "
+                               f"{_factor(simulated, [b - a for a, b in zip(shorts, longs)])} median")
+            rows.setdefault(f"ego in-process: {label_of}", {})[label] = "; ".join(figures)
+            shorts, longs = [a[2] for a, _ in pairs_of], [b[2] for _, b in pairs_of]
             rows.setdefault(f"ego run only: {label_of}", {})[label] = (
-                f"{_factor(simulated, [b[2] - a[2] for a, b in calls])} wall")
+                f"wall: {_minima_factor(simulated, shorts, longs)}, "
+                f"{_factor(simulated, [b - a for a, b in zip(shorts, longs)])} median")
     return rows
+
+
+IN_PROCESS_ROUNDS = 3
+"""The in-process pairs of a tree (``--repeats``) are split over this many processes, the trees
+alternating, so that both trees see the same load."""
 
 
 TRAFFIC_REPEATS, TRAFFIC_ROUNDS = 4, 2
