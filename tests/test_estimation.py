@@ -384,11 +384,11 @@ def nonlinear_drive(vehicle, mu, vx=20.0, duration=12.0, acceleration=0.0, curva
 def test_magic_formula_filter_follows_the_nonlinear_model_it_assumes():
     """Noise-free measurements of the nonlinear drive, prior = truth: the Magic Formula filter
     linearises the forces at its estimate over each step, so it tracks the truth up to the
-    curvature of the tyre law over a step (RMS 2.6e-7 rad of beta and 8.2e-6 m/s of e_dot
+    curvature of the tyre law over a step (RMS 2.5e-7 rad of beta and 8.8e-6 m/s of e_dot
     measured, bounds 3-4 times that); the linear-tyre filter misses the force's fall-off
     (RMS 1.7 mrad and 0.058 m/s, its c_f, c_r, c_z near -0.1 absorbing part of it). With the
     truth's Cf 20 % lower than the filter's model (a wrong cornering stiffness, the tyre law at
-    (1 + c_f) alpha) c_f converges to -0.2 (-0.19996 measured)."""
+    (1 + c_f) alpha) c_f converges to -0.2 (-0.19998 measured)."""
     params = KalmanParams()
     t, vx, rho, delta, states = data = nonlinear_drive(SEDAN, 1.0)
     results = {}
@@ -455,9 +455,9 @@ def test_the_load_transfer_of_the_tracked_acceleration_is_modelled():
     rear 8 % heavier; curvature amplitude 0.008 1/m, lateral acceleration up to 4.6 m/s^2),
     noise-free measurements, prior = truth: the speed tracker finds the acceleration within
     0.1 s, and the Magic Formula filter tracks the truth after 2 s (RMS 1.2e-7 rad of
-    beta and 7.7e-6 m/s of e_dot measured, bounds 4 times that); with no centre-of-gravity
-    height in its model (no load transfer) it does not (0.09 mrad and 0.0066 m/s, its c_f and
-    c_r taking up -0.06 and +0.08)."""
+    beta and 8.5e-6 m/s of e_dot measured, bounds about 4 times that); with no
+    centre-of-gravity height in its model (no load transfer) it does not (0.18 mrad and 0.0054
+    m/s, its c_f, c_r and c_mu taking up -0.05, +0.08 and -0.12)."""
     params = KalmanParams()
     t, vx, rho, delta, states = data = nonlinear_drive(SEDAN, 1.0, vx=12.0, duration=8.0, acceleration=1.5,
                                                        curvature=0.008)
@@ -488,3 +488,24 @@ def test_the_sensors_filter_models_the_tyres_of_the_plant():
     assert forces["nonlinear"] < 0.9 * forces["linear"]
     with pytest.raises(ConfigError, match="unknown plant model 'rigid'; allowed: linear, nonlinear"):
         make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, "rigid")
+
+
+def test_a_wrong_friction_is_the_friction_scale():
+    """The nonlinear drive on a road of friction 0.7 (lateral acceleration up to 0.87 of the
+    peak) with the Magic Formula filter assuming 1.0, noise-free, prior = truth but the
+    friction: a friction error scales an axle's peak and its stiffness alike, so c_f, c_r
+    and c_mu converge to -0.3 (-0.3002, -0.3003, -0.3000 measured; beta 0.13 mrad RMS after 2
+    s, 0.016 mrad over the last 4 s); with the friction scale held at zero the stiffness scales
+    cannot make up for the lower peak (beta 7.2 mrad, e_dot 0.18 m/s RMS after 2 s)."""
+    params = KalmanParams()
+    t, vx, rho, delta, states = data = nonlinear_drive(SEDAN, 0.7)
+    kf = SideslipKalmanFilter(SEDAN, 1.0, params, DT)
+    kf.reset(*states[0])
+    estimates, _ = run_filter(kf, data)
+    np.testing.assert_allclose(kf.scales, (-0.3, -0.3, 0.0, -0.3), atol=2e-3)
+    assert np.sqrt(np.mean((estimates[-400:, BETA] - states[-400:, BETA]) ** 2)) < 4e-5
+    held = SideslipKalmanFilter(SEDAN, 1.0, dataclasses.replace(params, friction_scale_density=1e-9,
+                                                                 initial_friction_scale_std=1e-9), DT)
+    held.reset(*states[0])
+    held_estimates, _ = run_filter(held, data)
+    assert rms(held_estimates - states)[BETA] > 20 * rms(estimates - states)[BETA]

@@ -27,7 +27,15 @@ transition of the design model at the tangent stiffnesses, plus the held acceler
 which the forces differ from their tangents. A wrong cornering stiffness, whose peak force is
 unchanged, is then exactly a constant ``c``; a wrong mass ``k m`` is ``c_f = c_r = k - 1`` (the
 stiffness per unit of the filter's mass is the law's; its peak per unit mass is unchanged) and
-``c_z = 1/k - 1``. With ``tyres="linear"`` ``c_f``, ``c_r`` scale the stiffnesses.
+``c_z = 1/k - 1``. A wrong friction ``k mu`` scales an axle's peak and stiffness alike: the
+fourth scale ``c_mu`` multiplies the force and divides the slip, ``(1 + c_mu) F((1 + c) alpha /
+(1 + c_mu))``, so that it changes the peak but not the stiffness and is told from ``c`` only by
+the force's curvature (``c = c_mu = k - 1``; its prior spread is small, 0.1, because it is
+poorly observable: with 0.3 the nominal e_dot error of one seed in six grew from 29 % to 32 %).
+Without it, the friction unknown to the controller (road 1.0, model 0.6) gave 41-71 % of
+e_dot's RMS (19-31 % with the former linear filter, 18-33 % with it). With
+``tyres="linear"`` ``c_f``, ``c_r`` scale the stiffnesses and ``c_mu`` is held at zero (its
+spread and random walk zero: a friction error is a stiffness error there).
 
 Load transfer (Magic Formula only, as in the nonlinear plant): each axle's law is scaled by
 its load, ``Fz0 -/+ m ax h / L``, at the longitudinal acceleration ``ax`` of a speed tracker
@@ -64,7 +72,7 @@ errors of the linear axle stiffnesses instead of an additive acceleration bias 3
 linear tyres' Magic-Formula shortfall, 0.091 m/s^2 RMS, then had to be absorbed by process
 noise); the Magic Formula, the interval means, the prediction over the delay and the yaw-gain
 state 27 % (ii 30 %); the load transfer and lower densities 22 % (ii 26 %), with the
-sideslip error 0.27 -> 0.17 mrad. One-step residual of the model against the logged truth,
+sideslip error 0.27 -> 0.17 mrad; the friction scale 23 % (ii 26 %). One-step residual of the model against the logged truth,
 in e_ddot: 0.090 m/s^2 RMS (linear tyres, latest samples), 0.010 (Magic Formula, means),
 0.006 with the load transfer at the true acceleration, the rest mostly above 20 Hz (the
 wheel angle's curve within a step).
@@ -82,9 +90,10 @@ and input matrices need only ``phi_k(M dt)``, k = 0..3 (``phi_0 = exp``,
 the others follow from ``phi_k = Z phi_(k+1) + I/k!`` (``scipy.linalg.expm`` alone takes 17 us
 on the 8x8 augmented matrix). The filter's step is a numba-compiled law over float vectors
 (:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by the compiled inner loop
-alike: about 0.6 us per step there with two delay steps, as for the former 6-state filter
-with linear tyres (measured side by side in one process at load 2.6; 1.0 us with the dense
-``F P F^T`` and a scratch array per call instead of the block update and one scratch).
+alike: about 0.66 us per step there with two delay steps, against 0.58 us for the former
+6-state filter with linear tyres (measured side by side in one process at load 2.6; 1.0 us
+with the dense ``F P F^T`` and a scratch array per call instead of the block update and one
+scratch, with seven states).
 Below ``min_speed`` the model is evaluated at ``min_speed`` (it is singular at ``Vx = 0``).
 """
 
@@ -127,9 +136,11 @@ class KalmanParams:
         ``c_f``, ``c_r`` [s^-1/2] (0.003 % per sample at 100 Hz with the default 0.0003).
     yaw_gain_scale_density : density of the random walk of the relative error ``c_z`` of the
         yaw-acceleration gain ``1/Iz`` [s^-1/2].
+    friction_scale_density : density of the random walk of the relative friction error
+        ``c_mu`` [s^-1/2] (Magic Formula tyres only).
     initial_beta_std, initial_yaw_rate_std, initial_lateral_error_rate_std,
-    initial_lateral_error_std, initial_stiffness_scale_std, initial_yaw_gain_scale_std :
-        standard deviations of the prior [rad, rad/s, m/s, m, -, -].
+    initial_lateral_error_std, initial_stiffness_scale_std, initial_yaw_gain_scale_std,
+    initial_friction_scale_std : standard deviations of the prior [rad, rad/s, m/s, m, -, -, -].
     min_speed : speed at which the model is evaluated below it [m/s].
 
     Notes
@@ -137,9 +148,12 @@ class KalmanParams:
     The densities were chosen on paper_circuit in closed loop (smc and ii, seeds 0-2, the
     nonlinear plant, the sensors' default noise and 20 ms delay, the Magic Formula filter with
     the load transfer; range of the RMS e_dot error as a share of e_dot's RMS, nominal / Cf
-    -40 % / Cf +40 % / m -40 % / m +40 % in the controller's and filter's model): 22-28 / 21-26
-    / 17-20 / 13-19 / 21-26 % with the defaults (sideslip error 0.13-0.17 / 0.11-0.17 /
-    0.13-0.20 / 0.24-0.38 / 0.13-0.17 mrad); with ``w_r`` 0.0007: 22-28 / 21-28 / 17-20 / 13-19
+    -40 % / Cf +40 % / m -40 % / m +40 % in the controller's and filter's model / road 0.6 and
+    model 1.0 / road 1.0 and model 0.6): 23-29 / 22-27 / 17-20 / 13-19 / 22-27 / 10-16 / 18-33
+    % with the defaults (sideslip error 0.13-0.15 / 0.11-0.16 / 0.13-0.17 / 0.24-0.37 /
+    0.13-0.16 / 0.20-0.24 / 0.16-0.21 mrad); with ``initial_friction_scale_std`` 0.2: 23-31 /
+    22-27 / 18-22 / 13-19 / 22-28 / 9-14 / 15-28 %; without ``c_mu`` 22-28 / 21-26 / 17-20 /
+    13-18 / 21-26 % and 22-38 / 41-71 % with the friction unknown. Without ``c_mu``, with ``w_r`` 0.0007: 22-28 / 21-28 / 17-20 / 13-19
     / 21-27 %; with 0.0005 for the scales 23-29 / 22-27 / 18-20 / 13-19 / 22-26 %; with the
     jerk density 3 (less noise in the load transfer, more lag) 23-28 / 21-28 / 17-20 / 13-19 /
     22-27 % and sideslip 0.11-0.15 mrad nominally, 10: 23-28 % and 0.18-0.22 mrad, 30: 0.33-0.36
@@ -167,6 +181,8 @@ class KalmanParams:
     initial_lateral_error_std: float = 0.5
     initial_stiffness_scale_std: float = 0.3
     initial_yaw_gain_scale_std: float = 0.3
+    friction_scale_density: float = 0.0003
+    initial_friction_scale_std: float = 0.1
     min_speed: float = 1.0
 
     def __post_init__(self) -> None:
@@ -230,24 +246,27 @@ def _phi_down(z00: float, z01: float, z10: float, z11: float, phi: tuple[float, 
 # Indices of the filter's constant vector (:meth:`SideslipKalmanFilter.constants`).
 (K_CF_M, K_CR_M, K_CF_IZ, K_CR_IZ, K_LF, K_LR, K_ACCEL_VAR, K_YAW_ACCEL_VAR, K_DT, K_MIN_SPEED, K_YAW_RATE_VAR,
  K_LATERAL_ERROR_VAR, K_HEADING_ERROR_VAR, K_SCALE_VAR, K_YAW_GAIN_VAR, K_M_IZ, K_MAGIC, K_PEAK_F, K_B_F, K_C_F,
- K_E_F, K_PEAK_R, K_B_R, K_C_R, K_E_R, K_TRANSFER_F, K_TRANSFER_R, K_SPEED_VAR, K_JERK_VAR) = range(29)
-CONSTANTS_SIZE = 29
-FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE = 4, 5, 6
-"""Indices of the relative errors ``c_f``, ``c_r`` of the axle forces and ``c_z`` of the
-yaw-acceleration gain ``1/Iz`` in the filter state."""
-STATE_SIZE = 7
-"""Filter states: the design model's BETA, R, E_DOT, E, then FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE."""
-HELD_SPEED, HELD_STEER, HELD_HEADING_RATE = 7, 8, 9
+ K_E_F, K_PEAK_R, K_B_R, K_C_R, K_E_R, K_TRANSFER_F, K_TRANSFER_R, K_SPEED_VAR, K_JERK_VAR, K_FRICTION_VAR) = range(30)
+CONSTANTS_SIZE = 30
+FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE, FRICTION_SCALE = 4, 5, 6, 7
+"""Indices of the relative errors ``c_f``, ``c_r`` of the axle stiffnesses, ``c_z`` of the
+yaw-acceleration gain ``1/Iz`` and ``c_mu`` of the friction in the filter state."""
+STATE_SIZE = 8
+"""Filter states: the design model's BETA, R, E_DOT, E, then the scales FRONT_SCALE,
+REAR_SCALE, YAW_GAIN_SCALE, FRICTION_SCALE."""
+SCALES = STATE_SIZE - FRONT_SCALE
+"""Number of scale states."""
+HELD_SPEED, HELD_STEER, HELD_HEADING_RATE = 8, 9, 10
 """Indices of the inputs of the previous call in the state vector (not filter states)."""
-(SPEED, ACCELERATION, SPEED_VAR, SPEED_ACCELERATION_COV, ACCELERATION_VAR) = range(10, 15)
+(SPEED, ACCELERATION, SPEED_VAR, SPEED_ACCELERATION_COV, ACCELERATION_VAR) = range(11, 16)
 """Indices of the speed tracker (:func:`track_speed`) in the state vector: its speed [m/s] and
 acceleration [m/s^2] and their covariance."""
-X_SIZE = 15
+X_SIZE = 16
 """Length of the state vector: the STATE_SIZE filter states, the previous call's inputs, the
 speed tracker."""
 COVARIANCE_SIZE = STATE_SIZE * STATE_SIZE
 """The covariance is a flat row-major STATE_SIZE x STATE_SIZE vector."""
-WORK_SIZE = 40
+WORK_SIZE = 48
 """Scratch of one :func:`kalman_step` (:func:`predict`'s blocks, :func:`correct`'s ``P h``)."""
 TYRE_MODELS = ("linear", "magic_formula")
 """The filter's axle force laws: the design model's, Tagne (1), or the Magic Formula."""
@@ -355,9 +374,12 @@ def linearised(k: np.ndarray, x: np.ndarray, vx: float, delta: float):
     lf, lr = k[K_LF], k[K_LR]
     front_slip = delta - x[BETA] - lf * x[R] / vx  # Tagne (1): alpha_f, alpha_r
     rear_slip = -x[BETA] + lr * x[R] / vx
-    gf, gr, gz = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE]
-    front, front_slope = axle_acceleration(k, gf * front_slip, False)
-    rear, rear_slope = axle_acceleration(k, gr * rear_slip, True)
+    gf, gr, gz, gm = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE], 1.0 + x[FRICTION_SCALE]
+    # The law's force at the slip (1 + c) alpha / (1 + c_mu), times 1 + c_mu: the stiffness
+    # is (1 + c) times the law's whatever c_mu, the peak 1 + c_mu times.
+    front, front_slope = axle_acceleration(k, gf * front_slip / gm, False)
+    rear, rear_slope = axle_acceleration(k, gr * rear_slip / gm, True)
+    front, rear = gm * front, gm * rear
     if k[K_MAGIC] != 0.0:
         # The load transfer m ax h / L at the tracked acceleration scales the peak and the
         # slope of each axle's law (the stiffness is proportional to the load); the front
@@ -394,8 +416,14 @@ def scale_columns(k: np.ndarray, x: np.ndarray, beta: float, yaw_rate: float, vx
     gf, gr, gz = 1.0 + x[FRONT_SCALE], 1.0 + x[REAR_SCALE], 1.0 + x[YAW_GAIN_SCALE]
     front_column, rear_column = front_slope / gf * front_slip, rear_slope / gr * rear_slip  # d/dc of a((1 + c) alpha)
     m_iz = k[K_M_IZ]
+    # d/dc_mu of (1 + c_mu) a((1 + c) alpha / (1 + c_mu)): the force less its tangent through
+    # the origin, over 1 + c_mu (the same at the midpoint, the tangent being linear).
+    gm = 1.0 + x[FRICTION_SCALE]
+    front_curve = (front - front_slope * (delta - beta - lf * yaw_rate / vx)) / gm
+    rear_curve = (rear - rear_slope * (-beta + lr * yaw_rate / vx)) / gm
     return ((front_column, gz * m_iz * lf * front_column), (rear_column, -gz * m_iz * lr * rear_column),
-            (0.0, m_iz * (lf * front_mid - lr * rear_mid)))
+            (0.0, m_iz * (lf * front_mid - lr * rear_mid)),
+            (front_curve + rear_curve, gz * m_iz * (lf * front_curve - lr * rear_curve)))
 
 
 @njit(cache=True)
@@ -420,47 +448,48 @@ def predict(k: np.ndarray, x: np.ndarray, P: np.ndarray, vx: float, delta: float
     beta, yaw_rate = x[BETA], x[R]
     propagate(x, phi, gamma, held, delta, rho)
     columns = scale_columns(k, x, beta, yaw_rate, vx, delta, tangents)
-    n, d = STATE_SIZE, FRONT_SCALE  # d design-model states, then the scales
-    # work: C (4x3), G (4x3), Phi A + C B^T (4x4), row-major
+    n, d, ns = STATE_SIZE, FRONT_SCALE, SCALES  # d design-model states, then the ns scales
+    g, a = 4 * ns, 8 * ns  # work: C (4 x ns), G (4 x ns), Phi A + C B^T (4x4), row-major
     for i in range(4):
-        for c in range(3):
-            work[3 * i + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
+        for c in range(ns):
+            work[ns * i + c] = gamma[i][2] * columns[c][0] + gamma[i][3] * columns[c][1]
     for i in range(4):
-        for c in range(3):
+        for c in range(ns):
             value = 0.0
             for m in range(4):
                 value += phi[i][m] * P[m * n + d + c]
-            for m in range(3):
-                value += work[3 * i + m] * P[(d + m) * n + d + c]
-            work[12 + 3 * i + c] = value
+            for m in range(ns):
+                value += work[ns * i + m] * P[(d + m) * n + d + c]
+            work[g + ns * i + c] = value
         for j in range(4):
             value = 0.0
             for m in range(4):
                 value += phi[i][m] * P[m * n + j]
-            for m in range(3):
-                value += work[3 * i + m] * P[(d + m) * n + j]
-            work[24 + 4 * i + j] = value
+            for m in range(ns):
+                value += work[ns * i + m] * P[(d + m) * n + j]
+            work[a + 4 * i + j] = value
     qa, qr = k[K_ACCEL_VAR], k[K_YAW_ACCEL_VAR]
     for i in range(4):
         for j in range(i, 4):
             value = qa * gamma[i][2] * gamma[j][2] + qr * gamma[i][3] * gamma[j][3]
             for m in range(4):
-                value += work[24 + 4 * i + m] * phi[j][m]
-            for m in range(3):
-                value += work[12 + 3 * i + m] * work[3 * j + m]
+                value += work[a + 4 * i + m] * phi[j][m]
+            for m in range(ns):
+                value += work[g + ns * i + m] * work[ns * j + m]
             P[i * n + j] = value
             P[j * n + i] = value
-        for c in range(3):
-            P[i * n + d + c] = work[12 + 3 * i + c]
-            P[(d + c) * n + i] = work[12 + 3 * i + c]
+        for c in range(ns):
+            P[i * n + d + c] = work[g + ns * i + c]
+            P[(d + c) * n + i] = work[g + ns * i + c]
     P[FRONT_SCALE * n + FRONT_SCALE] += k[K_SCALE_VAR]
     P[REAR_SCALE * n + REAR_SCALE] += k[K_SCALE_VAR]
     P[YAW_GAIN_SCALE * n + YAW_GAIN_SCALE] += k[K_YAW_GAIN_VAR]
+    P[FRICTION_SCALE * n + FRICTION_SCALE] += k[K_FRICTION_VAR]
     return phi, gamma, held
 
 
 @njit(cache=True)
-def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float, float],
+def correct(x: np.ndarray, P: np.ndarray, h: tuple[float, float, float, float, float, float, float, float],
             measured: float, variance: float, ph: np.ndarray) -> None:
     """Scalar measurement update in place with the row ``h`` [STATE_SIZE] (``ph``: scratch of
     STATE_SIZE)."""
@@ -502,11 +531,11 @@ def kalman_step(k: np.ndarray, x: np.ndarray, P: np.ndarray, started: bool, vx: 
                                    0.5 * (x[HELD_STEER] + delta), 0.5 * (x[HELD_HEADING_RATE] + rho), work)
     x[HELD_SPEED], x[HELD_STEER], x[HELD_HEADING_RATE] = vx, delta, rho
     vx = max(vx, k[K_MIN_SPEED])
-    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR], work)
-    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR], work)
+    correct(x, P, (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), yaw_rate_meas, k[K_YAW_RATE_VAR], work)
+    correct(x, P, (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), lateral_error_meas, k[K_LATERAL_ERROR_VAR], work)
     if use_heading:
         # psi_e = e_dot/vx - beta (small angles).
-        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR], work)
+        correct(x, P, (-1.0, 0.0, 1.0 / vx, 0.0, 0.0, 0.0, 0.0, 0.0), heading_error_meas, k[K_HEADING_ERROR_VAR], work)
     if not started or len(steer_since) == 0:
         return x[BETA], x[E_DOT]
     # The linearisation of the step just predicted, reused over the delay (a few steps).
@@ -558,6 +587,8 @@ class SideslipKalmanFilter:
         k[K_HEADING_ERROR_VAR] = params.heading_error_std**2
         k[K_SCALE_VAR] = params.stiffness_scale_density**2 * dt
         k[K_YAW_GAIN_VAR] = params.yaw_gain_scale_density**2 * dt
+        # With linear tyres a friction error is a stiffness error: no friction scale.
+        k[K_FRICTION_VAR] = params.friction_scale_density**2 * dt if tyres == "magic_formula" else 0.0
         k[K_M_IZ] = v.m / v.Iz
         # The Magic Formula of evaluator.vehicle.tyres at the static loads of the filter's mass,
         # per unit of that mass: the peak mu Fz0 / m [m/s^2], the slope at zero slip mu C / m.
@@ -576,15 +607,17 @@ class SideslipKalmanFilter:
 
     def reset(self, beta: float = 0.0, yaw_rate: float = 0.0, lateral_error_rate: float = 0.0,
               lateral_error: float = 0.0, front_scale: float = 0.0, rear_scale: float = 0.0,
-              yaw_gain_scale: float = 0.0) -> None:
-        """Set the prior to the given state [rad, rad/s, m/s, m, -, -, -] with the params' spread."""
+              yaw_gain_scale: float = 0.0, friction_scale: float = 0.0) -> None:
+        """Set the prior to the given state [rad, rad/s, m/s, m, -, -, -, -] with the params'
+        spread (none for the friction scale with linear tyres)."""
         p = self.params
         self.x[:] = 0.0
         self.x[:STATE_SIZE] = (beta, yaw_rate, lateral_error_rate, lateral_error, front_scale, rear_scale,
-                               yaw_gain_scale)
+                               yaw_gain_scale, friction_scale)
         spread = np.array([p.initial_beta_std, p.initial_yaw_rate_std, p.initial_lateral_error_rate_std,
                            p.initial_lateral_error_std, p.initial_stiffness_scale_std, p.initial_stiffness_scale_std,
-                           p.initial_yaw_gain_scale_std])
+                           p.initial_yaw_gain_scale_std,
+                           p.initial_friction_scale_std if self.tyres == "magic_formula" else 0.0])
         self.P[:] = np.diag(spread**2).ravel()
         self.started[0] = False
 
@@ -594,16 +627,17 @@ class SideslipKalmanFilter:
         return tuple(self.x[:FRONT_SCALE].tolist())
 
     @property
-    def scales(self) -> tuple[float, float, float]:
-        """Current estimates of the relative errors ``(c_f, c_r, c_z)`` [-]: the filter's axle
-        forces are ``1 + c_f`` and ``1 + c_r`` times its tyre law's, its yaw-acceleration gain
-        ``(1 + c_z)/Iz``."""
-        return float(self.x[FRONT_SCALE]), float(self.x[REAR_SCALE]), float(self.x[YAW_GAIN_SCALE])
+    def scales(self) -> tuple[float, float, float, float]:
+        """Current estimates of the relative errors ``(c_f, c_r, c_z, c_mu)`` [-]: the filter's
+        axle forces at the slip ``alpha`` are ``1 + c_mu`` times its tyre law's at ``(1 + c_f)
+        alpha`` and ``(1 + c_r) alpha``, its yaw-acceleration gain ``(1 + c_z)/Iz``."""
+        return (float(self.x[FRONT_SCALE]), float(self.x[REAR_SCALE]), float(self.x[YAW_GAIN_SCALE]),
+                float(self.x[FRICTION_SCALE]))
 
     @property
     def covariance(self) -> tuple[tuple[float, ...], ...]:
         """Current error covariance, STATE_SIZE x STATE_SIZE in the state order
-        ``BETA, R, E_DOT, E, FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE``."""
+        ``BETA, R, E_DOT, E, FRONT_SCALE, REAR_SCALE, YAW_GAIN_SCALE, FRICTION_SCALE``."""
         return tuple(tuple(row) for row in self.P.reshape(STATE_SIZE, STATE_SIZE).tolist())
 
     def step(self, vx: float, delta: float, rho: float, yaw_rate_meas: float,
