@@ -321,7 +321,8 @@ class EgoVehicle:
                 # An analytic path: its curvature is its heading rate.
                 seg.observe(j, t, self.x, state, point.s, point.lateral_error, point.heading_error, point.curvature,
                             point.curvature, self.friction.friction_at(point.s), sensors.mode_code, sensors.delay_steps,
-                            sensors.noise_vector, self._draws, *kalman, log)
+                            control_every * substeps, self.plant_dt, *self._actuator, sensors.noise_vector,
+                            self._draws, *kalman, log)
                 steer = self._control(j, t, log[j], point.curvature)
                 seg.command(j, steer, state, log)
                 if not math.isfinite(steer):

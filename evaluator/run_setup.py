@@ -73,12 +73,12 @@ class ControlSetup:
         has none; ``log_rows`` and ``traffic_aware`` as in :class:`~evaluator.ego.EgoVehicle`.
         Its sensors draw from a generator seeded with :attr:`seed`."""
         model = self.model(mu)
+        actuator = self.actuator or ActuatorParams.for_vehicle(self.vehicle)
         return EgoVehicle(
-            vehicle=self.vehicle, plant_model=self.plant,
-            actuator=self.actuator or ActuatorParams.for_vehicle(self.vehicle),
+            vehicle=self.vehicle, plant_model=self.plant, actuator=actuator,
             controller=self.controller_object or create_controller(self.controller, model, dict(self.gains or {})),
             sensors=make_sensors(self.sensing, self.noise, np.random.default_rng(self.seed), self.control_dt, model,
-                                 self.plant),
+                                 self.plant, actuator, self.plant_dt),
             path=path, friction=friction, speed=speed, plant_dt=self.plant_dt, control_dt=self.control_dt,
             initial=initial, log_rows=log_rows, traffic_aware=traffic_aware, compiled=self.compiled,
             controller_name=self.controller,

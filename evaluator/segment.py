@@ -36,6 +36,7 @@ from evaluator.road.friction import friction_law
 from evaluator.road.projection import project_on_samples, start_sample, value_at
 from evaluator.sensing.estimation import kalman_step
 from evaluator.sensing.noise import noisy_value
+from evaluator.sensing.steering import wheel_angles_since
 from evaluator.speed import follower_acceleration, follower_target, idm_law
 from evaluator.trajectory import BASE_COLUMNS
 from evaluator.vehicle.integrators import advance
@@ -69,8 +70,10 @@ EXTERNAL = -1
 
 @njit(cache=True)
 def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: float, psi_e: float, rho: float,
-            heading_rate: float, mu: float, mode: int, delay: int, noise: np.ndarray, draws: np.ndarray, kalman: np.ndarray,
-            kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray, log: np.ndarray) -> None:
+            heading_rate: float, mu: float, mode: int, delay: int, plant_steps: int, plant_dt: float,
+            time_constant: float, rate_max: float, angle_max: float, noise: np.ndarray, draws: np.ndarray,
+            kalman: np.ndarray, kalman_x: np.ndarray, kalman_p: np.ndarray, kalman_started: np.ndarray,
+            log: np.ndarray) -> None:
     """Log control step ``j`` at time ``t`` [s] with the pose's projection (s [m], e [m],
     psi_e [rad], curvature rho [1/m], the path's d(heading)/ds ``heading_rate`` [1/m]) and
     friction ``mu``, and what the controller is given.
@@ -78,8 +81,11 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     The measurement of step ``j`` is the truth of step ``max(j - delay, 0)`` (the first sample
     is repeated until the delay is filled) with bias and noise ``draws[j]``; in mode
     ESTIMATED the Kalman filter, fed the delayed wheel angle and heading rate, gives the
-    sideslip and the lateral-error rate, predicted over the delay with the wheel angles logged
-    since. Ideal sensing passes the truth."""
+    sideslip and the lateral-error rate, predicted over the delay with the wheel angles the
+    car knows since: the delayed angle moved by the commands logged since through its
+    actuator model (:func:`evaluator.sensing.steering.wheel_angles_since`: the actuator's
+    ``time_constant`` [s], ``rate_max`` [rad/s], ``angle_max`` [rad] over ``plant_steps``
+    plant steps of ``plant_dt`` [s] per control step). Ideal sensing passes the truth."""
     x, y, yaw, vy, r = plant[X], plant[Y], plant[PSI], plant[VY], plant[R]
     ego[E_S] = s
     ego[E_MU] = mu
@@ -107,9 +113,10 @@ def observe(j: int, t: float, plant: np.ndarray, ego: np.ndarray, s: float, e: f
     if mode == NOISY:
         row[C_MEAS_BETA], row[C_MEAS_E_DOT] = old[C_BETA], old[C_E_DOT]
     else:
-        steer_since = np.empty(delay)  # the wheel angles since the measurements' instant
-        for i in range(delay):
-            steer_since[i] = log[max(j - delay + 1 + i, 0), C_STEER]
+        # The commands of steps j - delay .. j - 1 (those since step 0 at start-up).
+        steer_since = np.empty(delay)
+        wheel_angles_since(old[C_STEER], log[max(j - delay, 0):j, C_STEER_CMD], plant_steps, plant_dt, time_constant,
+                           rate_max, angle_max, steer_since)
         row[C_MEAS_BETA], row[C_MEAS_E_DOT] = kalman_step(kalman, kalman_x, kalman_p, kalman_started[0], speed,
                                                           old[C_STEER], old[C_HEADING_RATE], yaw_rate, lateral_error,
                                                           heading_error, True, steer_since)
@@ -200,8 +207,9 @@ def sense(j: int, t: float, ints: np.ndarray, floats: np.ndarray, plant: np.ndar
                                              plant[X], plant[Y], plant[PSI])
     mu = friction_law(friction[0], friction[1], friction[2], floats[F_FRICTION_DEFAULT], s)
     heading_rate = value_at(path[5], floats[F_PER_METRE], s)
-    observe(j, t, plant, ego, s, e, psi_e, rho, heading_rate, mu, ints[I_MODE], ints[I_DELAY], noise, draws, kalman, kalman_x,
-            kalman_p, kalman_started, log)
+    observe(j, t, plant, ego, s, e, psi_e, rho, heading_rate, mu, ints[I_MODE], ints[I_DELAY],
+            ints[I_CONTROL_EVERY] * ints[I_SUBSTEPS], floats[F_PLANT_DT], floats[F_TIME_CONSTANT], floats[F_RATE_MAX],
+            floats[F_ANGLE_MAX], noise, draws, kalman, kalman_x, kalman_p, kalman_started, log)
     return rho
 
 

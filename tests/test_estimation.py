@@ -16,6 +16,7 @@ from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model
 from evaluator.errors import ConfigError
 from evaluator.sensing.estimation import (ACCELERATION, SPEED, KalmanParams, SideslipKalmanFilter, magic_formula_slope,
                                           phi_functions)
+from evaluator.vehicle.actuator import ActuatorParams
 from evaluator.vehicle.params import PRESETS, vehicle_preset, with_model_error
 from evaluator.vehicle.plants import static_axle_loads
 from evaluator.vehicle.tyres import magic_formula_axle_force, magic_formula_factor, magic_formula_force
@@ -482,12 +483,13 @@ def test_the_sensors_filter_models_the_tyres_of_the_plant():
     model = ControllerModel(SEDAN, 1.0)
     forces = {}
     for plant in ("linear", "nonlinear"):
-        estimator = make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, plant).estimator
+        estimator = make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, plant,
+                                 ActuatorParams.ideal(), DT).estimator
         forces[plant] = axle_acceleration(estimator.constants, 0.1, False)[0]
     assert forces["linear"] == pytest.approx(0.1 * SEDAN.Cf / SEDAN.m, rel=1e-12)
     assert forces["nonlinear"] < 0.9 * forces["linear"]
     with pytest.raises(ConfigError, match="unknown plant model 'rigid'; allowed: linear, nonlinear"):
-        make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, "rigid")
+        make_sensors("estimated", SensorNoise(), np.random.default_rng(0), DT, model, "rigid", ActuatorParams.ideal(), DT)
 
 
 def test_a_wrong_friction_is_the_friction_scale():

@@ -14,6 +14,7 @@ from evaluator.ego import EgoVehicle, InitialCondition
 from evaluator.scenario import load_scenario
 from evaluator.scenario.scenario import FrictionProfile
 from evaluator.sensing.sensors import SensorNoise, make_sensors
+from evaluator.sensing.steering import wheel_angles_since
 from evaluator.speed import SpeedProfile
 from evaluator.vehicle.actuator import ActuatorParams
 from evaluator.vehicle.params import vehicle_preset
@@ -62,10 +63,12 @@ def test_pre_drawn_noise_and_compiled_sensing_equal_the_per_step_sensors():
     path = load_scenario("paper_circuit").reference_path()
     noise = SensorNoise(yaw_rate_bias=0.002, delay=0.03)
 
-    def sensors():
-        return make_sensors("estimated", noise, np.random.default_rng(11), 0.01, NOMINAL)
+    actuator = ActuatorParams.for_vehicle(SEDAN)
 
-    ego = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=ActuatorParams.for_vehicle(SEDAN),
+    def sensors():
+        return make_sensors("estimated", noise, np.random.default_rng(11), 0.01, NOMINAL, "nonlinear", actuator, 0.001)
+
+    ego = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=actuator,
                      controller=create_controller("ii", NOMINAL, {}), sensors=sensors(), path=path,
                      friction=FrictionProfile(default=1.0), speed=SpeedProfile(type="constant", speed=15.0).follower(path),
                      plant_dt=0.001, control_dt=0.01, initial=InitialCondition(s=5.0, lateral_offset=0.3),
@@ -81,6 +84,7 @@ def test_pre_drawn_noise_and_compiled_sensing_equal_the_per_step_sensors():
         measured = reference.measure(truth, log["steer"][j], log["heading_rate_ref"][j])
         for field in ("yaw_rate", "beta", "lateral_error", "lateral_error_rate", "heading_error"):
             assert getattr(measured, field) == pytest.approx(log[f"meas_{field}"][j], abs=1e-12), (j, field)
+        reference.command(log["steer_cmd"][j])
 
 
 def test_a_log_that_grows_gives_the_series_of_a_preallocated_one():
@@ -91,7 +95,8 @@ def test_a_log_that_grows_gives_the_series_of_a_preallocated_one():
     def ego(rows):
         vehicle = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=ActuatorParams.for_vehicle(SEDAN),
                              controller=create_controller("smc", NOMINAL, {}),
-                             sensors=make_sensors("estimated", SensorNoise(), np.random.default_rng(3), 0.01, NOMINAL),
+                             sensors=make_sensors("estimated", SensorNoise(), np.random.default_rng(3), 0.01, NOMINAL,
+                                                  "nonlinear", ActuatorParams.for_vehicle(SEDAN), 0.001),
                              path=path, friction=FrictionProfile(default=1.0),
                              speed=SpeedProfile(type="constant", speed=15.0).follower(path), plant_dt=0.001,
                              control_dt=0.01, initial=InitialCondition(s=5.0, lateral_offset=0.3), log_rows=rows)
@@ -102,3 +107,30 @@ def test_a_log_that_grows_gives_the_series_of_a_preallocated_one():
     grown, preallocated = ego(30), ego(241)
     assert grown.rows == preallocated.rows == 241 and len(grown.log) == 480  # 30 doubled four times
     np.testing.assert_array_equal(grown.log[:grown.rows], preallocated.log[:preallocated.rows])
+
+
+def test_the_wheel_angles_the_car_knows_over_the_delay_are_the_plants():
+    # The filter's wheel angles over the sensing delay come from the delayed angle and the
+    # commands since, through the actuator's law; with that law the plant's (a 50 ms lag and
+    # a rate limit that binds), they must give the wheel angles the plant logged: the angle
+    # of step j - delay + 1 + i for the i-th, the first angle held at start-up.
+    path = load_scenario("paper_circuit").reference_path()
+    actuator = ActuatorParams(time_constant=0.05, rate_max=0.2, angle_max=SEDAN.steer_max)
+    ego = EgoVehicle(vehicle=SEDAN, plant_model="nonlinear", actuator=actuator,
+                     controller=create_controller("smc", NOMINAL, {}),
+                     sensors=make_sensors("estimated", SensorNoise(), np.random.default_rng(3), 0.01, NOMINAL,
+                                          "nonlinear", actuator, 0.001),
+                     path=path, friction=FrictionProfile(default=1.0),
+                     speed=SpeedProfile(type="constant", speed=15.0).follower(path), plant_dt=0.001,
+                     control_dt=0.01, initial=InitialCondition(s=5.0, lateral_offset=0.5), log_rows=201)
+    ego.run_ticks(0, 201, 0.01, last_tick=200)
+    steer = ego.log[:ego.rows, ego.columns.index("steer")]
+    commands = ego.log[:ego.rows, ego.columns.index("steer_cmd")]
+    assert np.max(np.abs(np.diff(steer))) == pytest.approx(0.2 * 0.01, rel=1e-9)  # the rate limit binds
+    delay = 3
+    for j in range(ego.rows):
+        since = np.empty(delay)
+        start = max(j - delay, 0)
+        wheel_angles_since(steer[start], commands[start:j], 10, 0.001, 0.05, 0.2, SEDAN.steer_max, since)
+        expected = [steer[max(j - delay + 1 + i, 0)] for i in range(delay)]
+        np.testing.assert_allclose(since, expected, rtol=0.0, atol=1e-12, err_msg=str(j))

@@ -17,7 +17,7 @@ of the car (the controller's parameters: its ``Cf``, ``Cr``, its mass through th
 loads, the tyre shapes of its preset), its front force along the wheel: a car's estimator may
 model the tyres it has, and a model error of the controller is still what the filter believes
 (``Cf`` -40 % makes its law 40 % softer); the sensors give the linear plant a linear-tyre filter
-(:data:`evaluator.sensing.sensors.FILTER_TYRES`: on paper_circuit, smc and ii seeds 0-1, the
+(:data:`evaluator.vehicle.model_codes.FILTER_TYRES`: on paper_circuit, smc and ii seeds 0-1, the
 Magic Formula filter on the linear plant had 49-60 % of e_dot's RMS, the linear one 19-23 %).
 The axle force at the slip ``alpha`` is the law's at
 ``(1 + c_f) alpha`` (``(1 + c_r) alpha`` at the rear); ``c_f``, ``c_r`` and ``c_z``, the
@@ -60,8 +60,13 @@ the model alone was 24 % of e_dot's RMS with the latest samples held and 3 % wit
 
 Sensing delay: the measurements of a step are the truth ``delay`` steps earlier, so the filtered
 state is of that instant; :func:`kalman_step` also predicts ``beta`` and ``e_dot`` over the
-delay with the wheel angles logged since (the car's steering-angle sensor; speed and heading
-rate held), reusing the step's linearisation. That is what the controller is given.
+delay with the wheel angles since, reusing the step's linearisation (speed and heading rate
+held). That is what the controller is given. The callers give those angles as the car knows
+them: the measured, delayed angle moved by the commands issued since through the car's model
+of its steering actuator (:func:`evaluator.sensing.steering.wheel_angles_since`, the plant
+actuator's law and parameters), so the filter is given nothing the car could not know (from
+``2cea4ff`` to ``63964ba`` it got the plant's true, undelayed angles since; with the actuator known the
+estimates are the same to rounding).
 
 Findings on paper_circuit (estimated sensing, the nonlinear plant; RMS e_dot error as a share
 of e_dot's RMS, smc seed 0; README, "Estimation"): the design model's curvature as ``rho``
@@ -90,8 +95,9 @@ and input matrices need only ``phi_k(M dt)``, k = 0..3 (``phi_0 = exp``,
 the others follow from ``phi_k = Z phi_(k+1) + I/k!`` (``scipy.linalg.expm`` alone takes 17 us
 on the 8x8 augmented matrix). The filter's step is a numba-compiled law over float vectors
 (:func:`kalman_step`), called by :class:`SideslipKalmanFilter` and by the compiled inner loop
-alike: about 0.66 us per step there with two delay steps, against 0.58 us for the former
-6-state filter with linear tyres (measured side by side in one process at load 2.6; 1.0 us
+alike: about 0.64 us per step there with two delay steps (at ``63964ba``, a compiled loop of
+its calls alone, load 1.7), against 0.58 us for the former 6-state filter with linear tyres
+(side by side in one process at load 2.6, with the friction scale's filter at 0.66 us; 1.0 us
 with the dense ``F P F^T`` and a scratch array per call instead of the block update and one
 scratch, with seven states).
 Below ``min_speed`` the model is evaluated at ``min_speed`` (it is singular at ``Vx = 0``).
@@ -109,8 +115,8 @@ from numba import njit
 from evaluator.analysis.transfer import BETA, E, E_DOT, R
 from evaluator.errors import ConfigError
 from evaluator.validation import require_friction, require_positive
-from evaluator.vehicle.params import GRAVITY, VehicleParams
-from evaluator.vehicle.plants import static_axle_loads
+from evaluator.vehicle.params import VehicleParams
+from evaluator.vehicle.plants import load_transfer, static_axle_loads
 from evaluator.vehicle.tyres import magic_formula_factor, magic_formula_force
 
 _ROUNDING = 2.0**-56
@@ -593,9 +599,11 @@ class SideslipKalmanFilter:
         # The Magic Formula of evaluator.vehicle.tyres at the static loads of the filter's mass,
         # per unit of that mass: the peak mu Fz0 / m [m/s^2], the slope at zero slip mu C / m.
         k[K_MAGIC] = 1.0 if tyres == "magic_formula" else 0.0
-        k[K_TRANSFER_F], k[K_TRANSFER_R] = v.h_cg / (GRAVITY * v.Lr), v.h_cg / (GRAVITY * v.Lf)  # per m/s^2
         k[K_SPEED_VAR], k[K_JERK_VAR] = params.speed_std**2, params.jerk_density**2
         loads = static_axle_loads(v.m, v.Lf, v.Lr)
+        # The plant's load transfer per m/s^2, relative to each axle's static load.
+        transfer = load_transfer(v.m, 1.0, v.h_cg, v.Lf + v.Lr)
+        k[K_TRANSFER_F], k[K_TRANSFER_R] = transfer / loads[0], transfer / loads[1]
         for (peak, b, c, e), load, stiffness, shape in ((K_PEAK_F, K_B_F, K_C_F, K_E_F), loads[0], v.Cf, v.tyre_front), (
                 (K_PEAK_R, K_B_R, K_C_R, K_E_R), loads[1], v.Cr, v.tyre_rear):
             k[peak], k[b], k[c], k[e] = mu * load / v.m, magic_formula_factor(stiffness, load, shape.C), shape.C, shape.E

@@ -10,6 +10,10 @@ from evaluator.errors import ConfigError
 
 LINEAR, NONLINEAR = 0, 1
 PLANT_MODELS = {"linear": LINEAR, "nonlinear": NONLINEAR}
+FILTER_TYRES = {LINEAR: "linear", NONLINEAR: "magic_formula"}
+"""The tyre law of the Kalman filter (:mod:`evaluator.sensing.estimation`) for each plant
+model code: the car's estimator models the kind of tyres the car has (the linear plant's are
+the design model's, Tagne (1))."""
 
 
 def plant_model_code(name: str) -> int:

@@ -74,6 +74,14 @@ def static_axle_loads(m: float, Lf: float, Lr: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
+def load_transfer(m: float, ax: float, h_cg: float, L: float) -> float:
+    """The longitudinal load transfer [N] from the front to the rear axle, ``m ax h_cg / L``,
+    of mass ``m`` [kg] at the acceleration ``ax`` [m/s^2] with the centre of gravity ``h_cg``
+    [m] high on the wheelbase ``L`` [m]."""
+    return m * ax * h_cg / L
+
+
+@njit(cache=True)
 def inverse_speed(vx: float) -> float:
     """``1 / vx`` [s/m] where the dynamic models use it, 0 below ``LOW_SPEED`` (unused there; vx
     may be 0)."""
@@ -84,7 +92,7 @@ def inverse_speed(vx: float) -> float:
 def axle_loads(ax: float, p: np.ndarray) -> tuple[float, float]:
     """Front and rear axle loads [N]: the static loads and the longitudinal load transfer
     ``m ax h_cg / L`` at the longitudinal acceleration ``ax`` [m/s^2]."""
-    transfer = p[P_M] * ax * p[P_H] / (p[P_LF] + p[P_LR])
+    transfer = load_transfer(p[P_M], ax, p[P_H], p[P_LF] + p[P_LR])
     return p[P_FZF0] - transfer, p[P_FZR0] + transfer
 
 
