@@ -47,7 +47,7 @@ machine load; the load average is printed with the figures. Figures:
 
 Run: ``.venv/bin/python benchmarks/performance.py --before REV [--only ego,traffic,...]
 [--controllers smc,ii,...] [--pairs 7] [--repeats 5]`` (without ``--before``: this tree only).
-The ego figures take about 30 s per controller and tree with the defaults.
+The ego figures take about 40 s per controller and tree with the defaults.
 """
 
 from __future__ import annotations
