@@ -140,7 +140,6 @@ class EgoVehicle:
         self._law = law if isinstance(path, PolylinePath) else None
         self._no_law = np.zeros(0)
         self._steps: dict[float, tuple[int, int]] = {}
-        self._packed: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._arguments: dict[float, tuple] = {}
         self._path = np.array(path.samples + (path.heading_rate,)) if isinstance(path, PolylinePath) else None
         self._speed_table = np.array([speed.breakpoints, speed.speeds])
@@ -197,23 +196,20 @@ class EgoVehicle:
 
     def _settings(self, tick: float) -> tuple[np.ndarray, np.ndarray]:
         """The packed settings of :func:`evaluator.segment.run_ticks` for ``tick`` [s]."""
-        settings = self._packed.get(tick)
-        if settings is None:
-            control_every, substeps = self._steps_of(tick)
-            path, speed, profile, sensors = self.path, self.speed, self.speed.profile, self.sensors
-            ints = np.zeros(seg.I_TRAFFIC_AWARE + 1, dtype=np.int64)
-            ints[[seg.I_CONTROL_EVERY, seg.I_SUBSTEPS, seg.I_MODEL, seg.I_WINDOW, seg.I_MODE, seg.I_DELAY, seg.I_LAW,
-                  seg.I_KIND, seg.I_TRAFFIC_AWARE]] = (control_every, substeps, self.model, path.walk_window,
-                                                       sensors.mode_code, sensors.delay_steps,
-                                                       -1 if self._law is None else self._law, speed.kind,
-                                                       self.traffic_aware)
-            floats = np.zeros(seg.F_SIZE)
-            floats[:seg.F_IDM] = (tick, self.control_dt, self.plant_dt, path.spacing, 1.0 / path.spacing,
-                                  self._friction_default, speed.constant, profile.max_acceleration,
-                                  profile.max_deceleration, *self._actuator)
-            floats[seg.F_IDM:] = self._idm
-            settings = self._packed[tick] = (ints, floats)
-        return settings
+        control_every, substeps = self._steps_of(tick)
+        path, speed, profile, sensors = self.path, self.speed, self.speed.profile, self.sensors
+        ints = np.zeros(seg.I_TRAFFIC_AWARE + 1, dtype=np.int64)
+        ints[[seg.I_CONTROL_EVERY, seg.I_SUBSTEPS, seg.I_MODEL, seg.I_WINDOW, seg.I_MODE, seg.I_DELAY, seg.I_LAW,
+              seg.I_KIND, seg.I_TRAFFIC_AWARE]] = (control_every, substeps, self.model, path.walk_window,
+                                                   sensors.mode_code, sensors.delay_steps,
+                                                   -1 if self._law is None else self._law, speed.kind,
+                                                   self.traffic_aware)
+        floats = np.zeros(seg.F_SIZE)
+        floats[:seg.F_IDM] = (tick, self.control_dt, self.plant_dt, path.spacing, 1.0 / path.spacing,
+                              self._friction_default, speed.constant, profile.max_acceleration,
+                              profile.max_deceleration, *self._actuator)
+        floats[seg.F_IDM:] = self._idm
+        return ints, floats
 
     def _grow_log(self) -> None:
         rows = len(self.log)

@@ -14,12 +14,12 @@ import scipy.linalg
 
 from evaluator.analysis.transfer import BETA, E, E_DOT, R, design_model
 from evaluator.errors import ConfigError
-from evaluator.sensing.estimation import (ACCELERATION, SPEED, KalmanParams, SideslipKalmanFilter, magic_formula_slope,
-                                          phi_functions)
+from evaluator.sensing.estimation import ACCELERATION, SPEED, KalmanParams, SideslipKalmanFilter, phi_functions
 from evaluator.vehicle.actuator import ActuatorParams
 from evaluator.vehicle.params import PRESETS, vehicle_preset, with_model_error
 from evaluator.vehicle.plants import static_axle_loads
-from evaluator.vehicle.tyres import magic_formula_axle_force, magic_formula_factor, magic_formula_force
+from evaluator.vehicle.tyres import (magic_formula_axle_force, magic_formula_factor, magic_formula_force,
+                                      magic_formula_slope)
 
 SEDAN = vehicle_preset("rajamani_sedan")
 DT = 0.01

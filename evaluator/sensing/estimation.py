@@ -117,7 +117,7 @@ from evaluator.errors import ConfigError
 from evaluator.validation import require_friction, require_positive
 from evaluator.vehicle.params import VehicleParams
 from evaluator.vehicle.plants import load_transfer, static_axle_loads
-from evaluator.vehicle.tyres import magic_formula_factor, magic_formula_force
+from evaluator.vehicle.tyres import magic_formula_factor, magic_formula_force, magic_formula_slope
 
 _ROUNDING = 2.0**-56
 """Truncation target of the phi_3 Taylor series, relative to its leading term 1/6."""
@@ -319,15 +319,6 @@ def transition(k: np.ndarray, vx: float, front_scale: float = 0.0, rear_scale: f
     gamma = ((steer[0], curvature[0], accel[0], yaw[0]), (steer[1], curvature[1], accel[1], yaw[1]),
              (steer[2], curvature[2], accel[2], yaw[2]), (steer[3], curvature[3], accel[3], yaw[3]))
     return phi, gamma
-
-
-@njit(cache=True)
-def magic_formula_slope(alpha: float, peak: float, B: float, C: float, E: float) -> float:
-    """``d/d(alpha)`` of ``peak sin(C atan(B a - E (B a - atan(B a))))``, the law of
-    :func:`evaluator.vehicle.tyres.magic_formula_force` with ``peak = mu Fz`` [unit of peak per rad]."""
-    Ba = B * alpha
-    shape = Ba - E * (Ba - math.atan(Ba))
-    return peak * math.cos(C * math.atan(shape)) * C / (1.0 + shape * shape) * B * (1.0 - E + E / (1.0 + Ba * Ba))
 
 
 @njit(cache=True)

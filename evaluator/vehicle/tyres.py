@@ -38,6 +38,15 @@ def magic_formula_force(alpha: float, mu: float, Fz: float, B: float, C: float, 
 
 
 @njit(cache=True)
+def magic_formula_slope(alpha: float, peak: float, B: float, C: float, E: float) -> float:
+    """``d/d(alpha)`` of ``peak sin(C atan(B a - E (B a - atan(B a))))``, the law of
+    :func:`magic_formula_force` with ``peak = mu Fz`` [unit of peak per rad]."""
+    Ba = B * alpha
+    shape = Ba - E * (Ba - math.atan(Ba))
+    return peak * math.cos(C * math.atan(shape)) * C / (1.0 + shape * shape) * B * (1.0 - E + E / (1.0 + Ba * Ba))
+
+
+@njit(cache=True)
 def magic_formula_axle_force(alpha: float, mu: float, Fz: float, C_axle: float, Fz0: float,
                              C: float, E: float) -> float:
     """Pacejka's Magic Formula (Pacejka 2012, eq. 4.49) scaled by friction.
