@@ -23,9 +23,9 @@ LQR's as ``step`` tends to zero (the sampled cost differs from the integral by O
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse
 from numba import njit
 
 from controllers.base import ControllerModel, Measurement, PathReference, SteeringCommand, gain, validate_gains
@@ -33,6 +33,9 @@ from controllers.error_model import PSI_E, STATE_SIZE, error_model
 from controllers.feedforward import pack_model, sideslip_law, steady_steer_law
 from controllers.lqr import LQRGains, validate_weights
 from evaluator.errors import ConfigError
+
+if TYPE_CHECKING:
+    import scipy.sparse
 
 _USABLE = (1, 2, 7)
 """OSQP status values whose solution is applied: solved, solved inaccurate, iteration limit."""
@@ -99,7 +102,9 @@ class MPC:
     diagnostic_names = ("delta_ss", "solve_iterations")
 
     def __init__(self, model: ControllerModel, gains: MPCGains) -> None:
-        import osqp  # only when an MPC is built
+        # Only when an MPC is built: together 0.05-0.1 s of every process's start-up otherwise.
+        import osqp
+        import scipy.sparse
 
         self.model = model
         self.gains = gains
@@ -182,6 +187,8 @@ class MPC:
         return np.concatenate([first, np.tile(later, self.n - 1), bounds])
 
     def _constraints(self, ad: np.ndarray, bd: np.ndarray) -> scipy.sparse.csc_matrix:
+        import scipy.sparse  # loaded by __init__
+
         return scipy.sparse.coo_matrix((self._values(ad, bd), (self._rows, self._cols)), self._shape).tocsc()
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:

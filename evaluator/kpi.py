@@ -31,9 +31,9 @@ from typing import Callable
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from evaluator.errors import ConfigError
+from evaluator.lowpass import butterworth_sections, lowpass_from_rest
 from evaluator.validation import require_positive
 from evaluator.vehicle.params import GRAVITY
 
@@ -204,21 +204,17 @@ def _iso_lateral_acceleration(trajectory: pd.DataFrame, settings: KpiSettings) -
     sample_rate = 1.0 / (t[1] - t[0])
     if settings.iso_cutoff >= sample_rate / 2.0:
         return t, np.full_like(ay, math.nan)
-    sos, zi = _iso_filter(settings.iso_order, settings.iso_cutoff, sample_rate)
-    filtered, _ = signal.sosfilt(sos.copy(), ay, zi=zi * ay[0])  # sosfilt wants writable sections
-    return t, filtered
+    return t, lowpass_from_rest(_iso_filter(settings.iso_order, settings.iso_cutoff, sample_rate), ay)
 
 
 @functools.lru_cache(maxsize=16)
-def _iso_filter(order: int, cutoff: float, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
+def _iso_filter(order: int, cutoff: float, sample_rate: float) -> np.ndarray:
     """Second-order sections of the Butterworth low-pass of :func:`_iso_lateral_acceleration`
-    (``order``, -3 dB at ``cutoff`` [Hz], sampled at ``sample_rate`` [Hz]) and their state
-    at rest under a unit input (read-only). Cached: the design costs 0.3 ms and both UN R79
-    KPIs of every run need the same one."""
-    sos = signal.butter(order, cutoff, fs=sample_rate, output="sos")
-    zi = signal.sosfilt_zi(sos)
-    sos.flags.writeable = zi.flags.writeable = False
-    return sos, zi
+    (``order``, -3 dB at ``cutoff`` [Hz], sampled at ``sample_rate`` [Hz]; read-only).
+    Cached: both UN R79 KPIs of every run need the same one."""
+    sections = butterworth_sections(order, cutoff, sample_rate)
+    sections.flags.writeable = False
+    return sections
 
 
 # --- KPIs of the trajectory ----------------------------------------------------------------

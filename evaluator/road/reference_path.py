@@ -67,7 +67,9 @@ import numpy as np
 
 from evaluator.errors import ConfigError
 from evaluator.road.path import PathPoint, wrap_angle
+from evaluator.road.pchip import pchip
 from evaluator.road.projection import project_on_samples, start_sample, value_at
+from evaluator.road.savitzky_golay import savitzky_golay
 
 SAMPLE_SPACING = 0.5
 """Target spacing of the path samples [m]."""
@@ -229,9 +231,6 @@ def _anchor(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x: np.ndarr
     and d'' [1/m]: each point's distance from the curve along its normal, interpolated
     linearly between the points and smoothed by a Savitzky-Golay filter (order 2) over
     ``window`` [m]."""
-    from scipy.interpolate import PchipInterpolator
-    from scipy.signal import savgol_filter  # 1 s to import: only when a path is built
-
     h = np.interp(nodes, grid, heading)
     residual = (points[:, 1] - np.interp(nodes, grid, y)) * np.cos(h) - (points[:, 0] - np.interp(nodes, grid, x)) * np.sin(h)
     # Between two samples the curve bulges from their chord by kappa step^2 u (1 - u) / 2.
@@ -243,7 +242,7 @@ def _anchor(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x: np.ndarr
         length = len(grid) - (1 - len(grid) % 2)
     if length < 3:
         return raw, np.gradient(raw, step), np.zeros_like(raw)
-    d, d1, d2 = (savgol_filter(raw, length, 2, deriv=k, delta=step, mode="nearest") for k in range(3))
+    d, d1, d2 = (savitzky_golay(raw, length, 2, deriv=k, delta=step) for k in range(3))
     # Pin both ends to their points: blend the end errors out over the window (quintic smoothstep).
     span = min(window, grid[-1])
     for error, u, sign in ((raw[0] - d[0], grid / span, 1.0), (raw[-1] - d[-1], (grid[-1] - grid) / span, -1.0)):
@@ -261,11 +260,9 @@ def _match_arc_length(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x
     of every polyline point lies at that point's polyline arc length (``nodes``): each
     point's distance along the tangent from the curve, interpolated monotonically (PCHIP),
     shifts where the samples are taken."""
-    from scipy.interpolate import PchipInterpolator
-
     h = np.interp(nodes, grid, heading)
     along = (points[:, 0] - np.interp(nodes, grid, x)) * np.cos(h) + (points[:, 1] - np.interp(nodes, grid, y)) * np.sin(h)
-    shift = PchipInterpolator(nodes, along)(grid) if len(nodes) > 2 else np.interp(grid, nodes, along)
+    shift = pchip(nodes, along, grid) if len(nodes) > 2 else np.interp(grid, nodes, along)
     where = grid + shift
     # Beyond the ends the curve continues straight along its end headings.
     beyond = np.where(where < 0.0, where, np.where(where > grid[-1], where - grid[-1], 0.0))
@@ -277,12 +274,10 @@ def _match_arc_length(points: np.ndarray, nodes: np.ndarray, grid: np.ndarray, x
 def _savitzky_golay(theta: np.ndarray, spacing: float, window: float) -> tuple[np.ndarray, np.ndarray]:
     """Smooth heading [rad] and curvature [1/m] of grid headings ``theta`` sampled every
     ``spacing`` [m]; order 2 over ``window`` [m]; padded with the end values."""
-    from scipy.signal import savgol_filter  # 1 s to import: only when a path is built
-
     half = max(1, round(0.5 * window / spacing))
     length = 2 * half + 1
-    heading = savgol_filter(theta, length, 2, mode="nearest")
-    curvature = savgol_filter(theta, length, 2, deriv=1, delta=spacing, mode="nearest")
+    heading = savitzky_golay(theta, length, 2)
+    curvature = savitzky_golay(theta, length, 2, deriv=1, delta=spacing)
     return heading, curvature
 
 
