@@ -128,8 +128,8 @@ def test_same_seed_same_numbers_other_seed_other_traffic():
 @pytest.mark.parametrize("name, duration, first_windows", [
     ("highway_curves", 15.0, [("hw1", "hw2"), ("hw2",)]),  # hw1 is 380.7 m: the ego departs 318 m before its end
     ("urban_junction", None, None),  # cross traffic only (no leader), a junction on the route
-    # the ego alone: c2 (263.9 m) joins 30 m before the end of c1 (708.8 m), not 300 m
-    ("paper_circuit", 40.0, [("c1", "c2"), ("c2",)])])
+    # the ego alone, from the start: c1.1 joins 30 m before the end of c1 (179.5 m), not 300 m
+    ("paper_circuit", 40.0, [("c1", "c1.1"), ("c1.1",)])])
 def test_the_route_window_gives_the_series_of_the_whole_route(name, duration, first_windows, monkeypatch):
     """SUMO has a window of the ego's route (moveToXY's matching scans every lane of it): the
     gaps, collisions, lanes and residuals are those of a run with the whole route. Between two

@@ -285,10 +285,10 @@ def test_new_from_plain_xml_and_from_a_network(tmp_path, capsys):
     turn = load_scenario(tmp_path / "turn")
     assert turn.traffic().flows == 4 and network_matches_sources(turn)
     circuit = catalogue_root() / "paper_circuit" / "paper_circuit.net.xml"
-    assert main(["scenario", "new", "lap", "--net", str(circuit), "--from", "c1", "--to", "c4", "--duration", "80",
+    assert main(["scenario", "new", "lap", "--net", str(circuit), "--from", "c1", "--to", "c4.4", "--duration", "80",
                  "--root", str(tmp_path)]) == 0
-    lap = load_scenario(tmp_path / "lap")
-    assert lap.route == ("c1", "c2", "c3", "c4") and lap.sources is None and lap.end.duration == 80.0
+    lap = load_scenario(tmp_path / "lap")  # the lap: c1 to c4 split into edges of at most 20 shape points
+    assert lap.route == load_scenario("paper_circuit").route and lap.sources is None and lap.end.duration == 80.0
     assert dict(lap.speed_profile) == {"type": "curvature_limited", "max_lateral_acceleration": 3.0,
                                        "min_speed": 5.0, "max_speed": 30.0}
     err = one_line_error(capsys, ["scenario", "build", str(tmp_path / "lap")])

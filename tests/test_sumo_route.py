@@ -1,6 +1,7 @@
 """Route lanes against a SUMO-driven vehicle, route geometry and network errors."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -248,3 +249,29 @@ def test_overlapping_shapes_at_a_joint_do_not_step_back():
     assert geometry.joins[0].gap == pytest.approx(math.hypot(0.6, 0.05))
     path = route_reference_path(geometry)
     assert np.max(np.abs(path.curvature)) < 1e-4
+
+
+def test_edges_split_inside_straight_segments_give_the_path_of_the_unsplit_road(tmp_path):
+    """paper_circuit's edges are split (<split> inside straight segments between two shape
+    points; libsumo's moveToXY costs per shape point of the ego's edge): the nodes add points
+    on the chords and zero-length junction lanes; the route drops those points, so the lap
+    built from the sources without the splits gives the same polyline and the same path, to
+    the bit. (The unsplit lap's own nodes n1-n3 lie on straight segments too, within 0.05 mm
+    of their neighbours' chords, and are dropped as well.)"""
+    split = load_scenario("paper_circuit")
+    source = split.sources.files
+    (nodes,), (edges,) = ([path for role, path in source if role == wanted] for wanted in ("nodes", "edges"))
+    text = edges.read_text(encoding="utf-8")
+    (tmp_path / "lap.edg.xml").write_text(re.sub(r"\s*<split [^>]*/>", "", text).replace("\">\n    </edge>", "\"/>"),
+                                          encoding="utf-8")
+    assert "<split pos" in text and "<split pos" not in (tmp_path / "lap.edg.xml").read_text(encoding="utf-8")
+    sources = Sources(kind="plain", files=(("nodes", nodes), ("edges", tmp_path / "lap.edg.xml")))
+    net = read_network(run_netconvert(sources, tmp_path, tmp_path / "lap.net.xml", "unsplit lap"))
+    assert len(net.getEdges(withInternal=False)) == 4 < len(split.route)
+    whole = route_geometry(net, ["c1", "c2", "c3", "c4"], 0, "test")
+    pieces = split.route_geometry()
+    assert sum(lane.internal for lane in pieces.lanes) == len(split.route) - 1
+    assert pieces.points == whole.points and pieces.length == pytest.approx(whole.length, abs=1e-9)
+    a, b = route_reference_path(whole), split.lane_path()
+    for name in ("x", "y", "heading", "curvature", "heading_rate"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name

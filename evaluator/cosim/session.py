@@ -101,7 +101,7 @@ class SumoSession:
         self._ego_min_gap = 0.0
         self._ego_size = (0.0, 0.0)
         self._ego_reach = 0.0  # the ego's half diagonal and 1 m [m]
-        self._alone_ahead = ROUTE_AHEAD_ALONE  # how far the window reaches with the ego alone [m]
+        self._alone_ahead = ROUTE_AHEAD_ALONE + EGO_MAX_SPEED * step_length  # the window's reach, the ego alone [m]
         self._ego_pose: tuple[float, float, float] | None = None
         self._route: tuple[str, ...] = ()
         self._edge_lengths: tuple[float, ...] = ()
@@ -138,11 +138,13 @@ class SumoSession:
         sumo.vehicletype.setDecel(EGO_TYPE, 50.0)
         sumo.vehicletype.setEmergencyDecel(EGO_TYPE, 50.0)
         sumo.vehicletype.setColor(EGO_TYPE, (255, 0, 0, 255))
+        # no other vehicle in the simulation or to come: the window of the ego alone from the start
+        reach = self._alone_ahead if sumo.simulation.getMinExpectedNumber() == 0 else ROUTE_AHEAD
         try:
             self._route = tuple(route_edges)
             self._edge_lengths = tuple(min(sumo.lane.getLength(f"{edge}_{k}") for k in range(sumo.edge.getLaneNumber(edge)))
                                        for edge in self._route)
-            self._window = (0, self._window_end(0, self._edge_lengths[0] - depart_pos, ROUTE_AHEAD))
+            self._window = (0, self._window_end(0, self._edge_lengths[0] - depart_pos, reach))
             sumo.route.add(EGO_ROUTE, list(self._route[:self._window[1] + 1]))
             sumo.vehicle.add(EGO_ID, EGO_ROUTE, EGO_TYPE, depart="now", departLane=str(lane_index),
                              departPos=repr(depart_pos), departSpeed=repr(speed))
@@ -154,7 +156,6 @@ class SumoSession:
         self._ego_min_gap = sumo.vehicletype.getMinGap(EGO_TYPE)
         self._ego_size = (vehicle.length, vehicle.width)
         self._ego_reach = 0.5 * math.hypot(vehicle.length, vehicle.width) + 1.0
-        self._alone_ahead = ROUTE_AHEAD_ALONE + EGO_MAX_SPEED * self.step_length
 
     def place_ego(self, x: float, y: float, yaw: float) -> None:
         """Move the ego so that its centre of gravity is at (x, y) [m] with yaw [rad]."""

@@ -30,6 +30,11 @@ JOIN_TOLERANCE = 0.01
 MAX_JOIN_TURN = math.radians(120.0)
 """A next shape whose first point makes the route turn back by more than this [rad] at a
 join starts behind the previous shape's end (overlapping shapes): that point is dropped."""
+STRAIGHT_JOIN = 1e-4
+"""A point where a junction lane of zero length (netconvert's junction of a straight
+continuation, as at a node that splits an edge) joins two lanes, and that lies closer than
+this [m] to the chord of its neighbours, is not a vertex of the road (netconvert rounds
+coordinates to 0.1 mm): the route's polyline drops it."""
 LISTED_NAMES = 8
 """How many edge or lane ids an error message lists at most."""
 
@@ -230,6 +235,11 @@ def _shape(lane) -> list[tuple[float, float]]:
     return shape
 
 
+def _chord_distance(a: Sequence[float], p: Sequence[float], b: Sequence[float]) -> float:
+    """Distance [m] of ``p`` from the line through ``a`` and ``b``."""
+    return abs((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])) / math.dist(a, b)
+
+
 def _lane_borders(lane) -> tuple[float, ...]:
     """Offsets [m] of the borders of ``lane``'s edge's lanes from its centre, right to left
     (lane index 0 is the rightmost; an internal lane: its own two borders)."""
@@ -251,6 +261,7 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
     joins: list[LaneJoin] = []
     s = start = 0.0
     previous = None
+    straight = False  # the last lane was a junction lane of zero length
     for lane in _route_lane_objects(net, edges, start_lane, where):
         shape = _shape(lane)
         if previous is not None:
@@ -262,6 +273,9 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
             start = s + gap
             if gap < JOIN_TOLERANCE:
                 shape, start = shape[1:], s
+                if straight and shape and len(points) > 1 and _chord_distance(points[-2], points[-1], shape[0]) < STRAIGHT_JOIN:
+                    # s stays the join's; the next point adds its distance from the point before
+                    s -= math.dist(points[-2], points.pop())
             if len(shape) > 1 and len(points) > 1 and _turn(points[-2], points[-1], shape[0]) > MAX_JOIN_TURN:
                 # The lane starts where the previous end lies along its first segment, behind that end.
                 direction = _heading(shape[0], shape[1])
@@ -277,6 +291,7 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
                                internal=lane.getEdge().getFunction() == "internal", start=start,
                                length=s - start, sumo_length=float(lane.getLength()),
                                borders=_lane_borders(lane)))
+        straight = lanes[-1].internal and lanes[-1].length == 0.0
         previous = lane
     return RouteGeometry(edges=tuple(edges), start_lane=start_lane, lanes=tuple(lanes), joins=tuple(joins),
                          points=tuple(points))

@@ -10,7 +10,7 @@ sources:
   edges: paper_circuit.edg.xml
 traffic: [paper_circuit.rou.xml]
 ego:
-  route: [c1, c2, c3, c4]
+  route: [c1, c1.1, c1.2, c1.3, c1.4, c1.5, c1.6, c1.7, c1.8, c1.9, c2, c2.1, c3, c3.1, c3.2, c3.3, c4, c4.1, c4.2, c4.3, c4.4]
   start_lane: 0
   start_position: 5.0
 end:
