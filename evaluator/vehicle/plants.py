@@ -10,9 +10,10 @@ steer angle ``delta`` [rad], longitudinal speed ``vx`` [m/s] and its rate ``ax``
   small-angle slips ``(vy + Lf r)/vx`` and ``(vy - Lr r)/vx``. With ``vy = vx beta`` and a
   constant ``vx`` its (VY, R) equations are exactly (1).
 - ``NONLINEAR``: exact slips ``atan((vy + Lf r)/vx)`` and ``atan((vy - Lr r)/vx)``, Magic Formula axle forces with peak ``mu Fz``
-  (:func:`evaluator.vehicle.tyres.magic_formula_axle_force`), the front force projected by
-  ``cos(delta)``, static axle loads plus the longitudinal load transfer ``m ax h_cg / L``
-  (Rajamani 2012, Section 4.2; Pacejka 2012, Section 1.3).
+  (:func:`evaluator.vehicle.tyres.magic_formula_axle_force`; the normalised shape from the
+  tables of :mod:`evaluator.vehicle.tyre_table`, within 2e-15 of the law), the front force
+  projected by ``cos(delta)``, static axle loads plus the longitudinal load transfer
+  ``m ax h_cg / L`` (Rajamani 2012, Section 4.2; Pacejka 2012, Section 1.3).
 
 Below ``LOW_SPEED`` both switch to the kinematic single-track model (Rajamani 2012, Section
 2.2): ``VY`` and ``R`` relax with ``LOW_SPEED_RELAXATION`` towards ``vx tan(beta_k)`` and
@@ -29,7 +30,8 @@ from numba import njit
 
 from evaluator.vehicle.model_codes import LINEAR, NONLINEAR, PLANT_MODELS, plant_model_code  # noqa: F401 (re-exported)
 from evaluator.vehicle.params import GRAVITY, VehicleParams
-from evaluator.vehicle.tyres import linear_axle_force, magic_formula_factor, magic_formula_force
+from evaluator.vehicle.tyre_table import PIECES, TABLE_SIZE, shape_table, tabled_shape
+from evaluator.vehicle.tyres import linear_axle_force, magic_formula_factor, shape_force
 
 # State indices.
 X, Y, PSI, VY, R = range(5)
@@ -39,10 +41,14 @@ STATE_SIZE = 5
 # Indices of the packed parameter vector: the vehicle's parameters, then values derived from
 # them once per vehicle (static axle loads [N], Magic Formula stiffness factors [1/rad], 1/m
 # [1/kg], 1/Iz [1/(kg m^2)]: a product costs a third of a division's latency on the chain of
-# the four RK4 stages).
+# the four RK4 stages; the pieces of the front and rear shape tables, PIECES or 0 for the law
+# itself), then the front and the rear Magic Formula shape tables
+# (evaluator.vehicle.tyre_table) from P_TABLE_F and P_TABLE_R.
 (P_M, P_IZ, P_LF, P_LR, P_CF, P_CR, P_H, P_CF_SHAPE, P_EF, P_CR_SHAPE, P_ER, P_FZF0, P_FZR0, P_BF, P_BR, P_INV_M,
- P_INV_IZ) = range(17)
-P_SIZE = 17
+ P_INV_IZ, P_PIECES_F, P_PIECES_R) = range(19)
+P_TABLE_F = 19
+P_TABLE_R = P_TABLE_F + TABLE_SIZE
+P_SIZE = P_TABLE_R + TABLE_SIZE
 
 LOW_SPEED = 1.0
 """Speed below which the kinematic model replaces the dynamic one [m/s]."""
@@ -52,7 +58,10 @@ LOW_SPEED_RELAXATION = 0.05
 
 def pack_params(vehicle: VehicleParams) -> np.ndarray:
     """The vehicle as the float vector the compiled right-hand sides read (indices P_*), with
-    the values the right-hand side would otherwise derive at every call."""
+    the values the right-hand side would otherwise derive at every call, and the two axles'
+    Magic Formula shape tables (:func:`evaluator.vehicle.tyre_table.shape_table`, cached per
+    shape; 11 kB together) after them, so that every signature taking ``p`` carries them. An
+    axle whose shape gets no table has ``P_PIECES_*`` 0 (its law is evaluated instead)."""
     p = np.empty(P_SIZE)
     p[P_M], p[P_IZ], p[P_LF], p[P_LR] = vehicle.m, vehicle.Iz, vehicle.Lf, vehicle.Lr
     p[P_CF], p[P_CR], p[P_H] = vehicle.Cf, vehicle.Cr, vehicle.h_cg
@@ -62,6 +71,11 @@ def pack_params(vehicle: VehicleParams) -> np.ndarray:
     p[P_BF] = magic_formula_factor(vehicle.Cf, p[P_FZF0], vehicle.tyre_front.C)
     p[P_BR] = magic_formula_factor(vehicle.Cr, p[P_FZR0], vehicle.tyre_rear.C)
     p[P_INV_M], p[P_INV_IZ] = 1.0 / vehicle.m, 1.0 / vehicle.Iz
+    for pieces, start, shape in ((P_PIECES_F, P_TABLE_F, vehicle.tyre_front),
+                                 (P_PIECES_R, P_TABLE_R, vehicle.tyre_rear)):
+        table = shape_table(shape.C, shape.E)
+        p[pieces] = 0.0 if table is None else PIECES
+        p[start:start + TABLE_SIZE] = np.nan if table is None else table
     return p
 
 
@@ -101,7 +115,9 @@ def axle_forces(model: int, vy: float, r: float, delta: float, inv_vx: float, mu
                 p: np.ndarray) -> tuple[float, float]:
     """Front and rear axle lateral forces [N] in the wheel frames at the speed ``1 / inv_vx``
     [m/s] with the axle loads ``Fzf``, ``Fzr`` [N] (:func:`axle_loads`; the linear model
-    ignores them)."""
+    ignores them), the Magic Formula's shape from the tables ``p`` carries
+    (:func:`evaluator.vehicle.tyre_table.tabled_shape`: the chain of a slip's atan, two atan
+    and a sin becomes the slip's atan and a short polynomial, 405 -> 218 ns a plant step)."""
     Lf, Lr = p[P_LF], p[P_LR]
     if model == LINEAR:
         alpha_f = delta - (vy + Lf * r) * inv_vx
@@ -111,8 +127,8 @@ def axle_forces(model: int, vy: float, r: float, delta: float, inv_vx: float, mu
     # LOW_SPEED), and about 10 % less time per plant step.
     alpha_f = delta - math.atan((vy + Lf * r) * inv_vx)
     alpha_r = -math.atan((vy - Lr * r) * inv_vx)
-    Fyf = magic_formula_force(alpha_f, mu, Fzf, p[P_BF], p[P_CF_SHAPE], p[P_EF])
-    Fyr = magic_formula_force(alpha_r, mu, Fzr, p[P_BR], p[P_CR_SHAPE], p[P_ER])
+    Fyf = shape_force(mu, Fzf, tabled_shape(p[P_BF] * alpha_f, p, P_TABLE_F, p[P_PIECES_F], p[P_CF_SHAPE], p[P_EF]))
+    Fyr = shape_force(mu, Fzr, tabled_shape(p[P_BR] * alpha_r, p, P_TABLE_R, p[P_PIECES_R], p[P_CR_SHAPE], p[P_ER]))
     return Fyf, Fyr
 
 

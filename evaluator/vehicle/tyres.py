@@ -27,14 +27,26 @@ def magic_formula_factor(C_axle: float, Fz0: float, C: float) -> float:
 
 
 @njit(cache=True)
+def magic_formula_shape(x: float, C: float, E: float) -> float:
+    """The Magic Formula's normalised shape ``g(x) = sin(C atan(x - E (x - atan x)))`` [-] of
+    ``x = B alpha`` (Pacejka 2012, eq. 4.49 with the peak 1), odd in ``x``."""
+    return math.sin(C * math.atan(x - E * (x - math.atan(x))))
+
+
+@njit(cache=True)
+def shape_force(mu: float, Fz: float, shape: float) -> float:
+    """The axle force ``mu Fz shape`` [N] of the normalised shape's value ``shape`` [-]
+    (:func:`magic_formula_shape`) on the axle load ``Fz`` [N]; 0 for ``Fz <= 0``."""
+    return 0.0 if Fz <= 0.0 else mu * Fz * shape
+
+
+@njit(cache=True)
 def magic_formula_force(alpha: float, mu: float, Fz: float, B: float, C: float, E: float) -> float:
     """``mu Fz sin(C atan(B a - E (B a - atan(B a))))`` [N] with the stiffness factor ``B``
     [1/rad] (:func:`magic_formula_factor`, constant for a vehicle: the plant packs it); 0 for
-    ``Fz <= 0``."""
-    if Fz <= 0.0:
-        return 0.0
-    Ba = B * alpha
-    return mu * Fz * math.sin(C * math.atan(Ba - E * (Ba - math.atan(Ba))))
+    ``Fz <= 0``. The plant evaluates the shape from a table instead
+    (:mod:`evaluator.vehicle.tyre_table`)."""
+    return shape_force(mu, Fz, magic_formula_shape(B * alpha, C, E))
 
 
 @njit(cache=True)
