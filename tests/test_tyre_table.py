@@ -94,7 +94,8 @@ def test_the_plant_with_tables_follows_the_plant_with_the_law(speed, mu, amplitu
     A systematic error of FIT_BOUND mu Fz in both axle forces would move vy and r by at most
     about 2e-15 m/s and 1e-15 rad/s (the lateral modes settle within about 0.1 s), the heading
     by their integral, 1.4e-14 rad after 20 s, and X, Y (about 400 m) by 3e-12 m: at most 2e-14
-    of max(|state|, 1). The table's errors alternate in sign, so the difference is smaller."""
+    of max(|state|, 1). The table's errors alternate in sign, so the difference is smaller (7e-16
+    measured); tables off by 1e-12 relative give 5e-13."""
     p_table = pack_params(SEDAN)
     p_law = p_table.copy()
     p_law[P_PIECES_F] = p_law[P_PIECES_R] = 0.0
