@@ -24,6 +24,9 @@ machine load; the load average is printed with the figures. Figures:
   - *run only*: the same calls' own run time (the ``wall_time`` KPI of the run record, the
     co-simulation loop without the KPIs and the files), median and range.
 
+  The CPU time of the 10 s processes themselves (median and range) is printed too: the
+  start-up, imports and numba cache loading, that the process figure subtracts.
+
   Each figure also comes "by minima": the fastest long sample minus the fastest short one.
   Other users of the machine only add time, so under load that estimate is the steadier one
   (it assumes the least disturbed samples are about as undisturbed); on a quiet machine the
@@ -207,6 +210,9 @@ def ego_figures(trees: dict[str, Path], work: Path, controllers: list[str], pair
                 figures.append(f"{name}: {_minima_factor(simulated, shorts, longs)}, "
                                f"{_paired_factor(simulated, [b - a for a, b in zip(shorts, longs)])}")
             rows.setdefault(f"ego process: {label_of}", {})[label] = "; ".join(figures)
+            starts = [a[1] for a, _ in samples[label]]
+            rows.setdefault(f"10 s process, CPU: {label_of}", {})[label] = (
+                f"{statistics.median(starts):.2f} s ({min(starts):.2f}-{max(starts):.2f})")
         argv = run_argv(controller, extra, 0.0, work / "inproc")
         argv[argv.index("--duration") + 1] = "DURATION"
         calls: dict[str, list] = {label: [] for label in present}
