@@ -5,6 +5,8 @@ removed for every test, so scenarios a user adds (there or in ``./sumo_nets``) n
 the catalogue's nor get tested.
 """
 
+import re
+
 import pytest
 
 from evaluator.scenario.scenario import SCENARIOS_ENV
@@ -17,3 +19,8 @@ CATALOGUE = ("double_lane_change", "highway_curves", "icy_patch", "osm_motorway"
 @pytest.fixture(autouse=True)
 def no_user_scenario_folders(monkeypatch):
     monkeypatch.delenv(SCENARIOS_ENV, raising=False)
+
+
+def without_splits(edges_xml: str) -> str:
+    """A plain-XML edge file's text without its ``<split>`` elements (the edges as one piece each)."""
+    return re.sub(r'"\s*>\s*</edge>', '"/>', re.sub(r"\s*<split [^>]*/>", "", edges_xml))

@@ -14,10 +14,10 @@ from evaluator.cli import main
 from evaluator.errors import ScenarioError
 from evaluator.scenario import load_scenario, scenario_names
 from evaluator.scenario.build import build_network, network_matches_sources
-from evaluator.scenario.check import check_scenario
+from evaluator.scenario.check import MOVE_COST_WARNING, check_scenario
 from evaluator.scenario.scenario import catalogue_root
 
-from conftest import CATALOGUE
+from conftest import CATALOGUE, without_splits
 
 DATA = Path(__file__).parent / "data"
 G = 9.81
@@ -167,7 +167,7 @@ def set_in(*keys_and_value):
 
 
 @pytest.mark.parametrize("change, expected", [
-    (set_in("ego", "route", ["approach", "nowhere"]), r"ego.route: unknown edge 'nowhere' at position 1; the network's edges are: approach, exit"),
+    (set_in("ego", "route", ["approach", "nowhere"]), r"ego.route: unknown edge 'nowhere' at position 1; the network's edges are: approach, approach.1, approach.2, approach.3, approach.4, approach.5, exit"),
     (set_in("ego", "route", ["exit", "approach"]), r"ego.route: edge 'approach' does not follow 'exit'; from 'exit' the network leads to: none"),
     (set_in("ego", "start_lane", 3), r"ego.start_lane: 3 is out of range; edge 'approach' has lanes 0..0"),
     (set_in("ego", "start_lane", -1), r"ego.start_lane: -1 is not allowed; allowed: an integer >= 0"),
@@ -175,7 +175,7 @@ def set_in(*keys_and_value):
     (set_in("friction", "zones", 0, "mu", 2.0), r"friction.zones\[0\].mu: 2.0 is not allowed; allowed: a number > 0 and <= 1.5"),
     (set_in("friction", "zones", 0, "mu", 0.0), r"friction.zones\[0\].mu: 0.0 is not allowed; allowed: a number > 0 and <= 1.5"),
     (set_in("friction", "default", -0.5), r"friction.default: -0.5 is not allowed; allowed: a number > 0 and <= 1.5"),
-    (set_in("friction", "zones", 1, "edge", "elsewhere"), r"friction.zones\[1\].edge: 'elsewhere' is not on the ego route; route edges: approach, exit"),
+    (set_in("friction", "zones", 1, "edge", "elsewhere"), r"friction.zones\[1\].edge: 'elsewhere' is not on the ego route; route edges: approach, approach.1, approach.2, approach.3, approach.4, approach.5, exit"),
     (set_in("friction", "zones", 1, {"from": 300.0, "to": 400.0, "mu": 0.5}), r"friction.zones\[0\] and friction.zones\[1\] overlap"),
     (set_in("colour", "red"), r"scenario.yaml: colour: unknown key; allowed: curvature_window, description, ego, end"),
     (set_in("ego", "speed", 3.0), r"ego.speed: unknown key; allowed: route, start_lane, start_position"),
@@ -234,6 +234,26 @@ def test_a_speed_beyond_the_friction_limit_fails_the_check(tmp_path):
     assert not report.passed
     (finding,) = report.findings
     assert finding.check == "lateral acceleration" and "allowed 1.57 m/s^2" in finding.message
+
+
+def test_an_edge_with_many_shape_points_is_a_warning_without_heavy_traffic(tmp_path):
+    """The lap as one edge per quarter (c1: 176 points on one lane): placing the ego there costs
+    about 3 + (0.04 + 0.1) 176 = 27.6 us a step (measured in a run: 26 us), split it. The
+    shipped, split lap has no warning (test above); nor has highway_curves, whose 100 vehicles
+    make every extra edge cost SUMO's step as much as the split saves."""
+    folder = copied(tmp_path, "paper_circuit")
+    edges = folder / "paper_circuit.edg.xml"
+    edges.write_text(without_splits(edges.read_text(encoding="utf-8")), encoding="utf-8")
+    scenario = load_scenario(edit(folder, set_in("ego", "route", ["c1", "c2", "c3", "c4"])))
+    build_network(scenario)
+    report = check_scenario(scenario, compare_sources=False)
+    assert report.passed and (report.costliest_edge, report.costliest_edge_points) == ("c1", 176)
+    assert report.move_cost == pytest.approx(3.0 + 0.14 * 176)
+    (finding,) = report.findings
+    assert finding.level == "warning" and finding.check == "edge shape points"
+    assert "edge c1 has 176 shape points" in finding.message and "<split pos=" in finding.message
+    highway = check_scenario(load_scenario("highway_curves"), compare_sources=False)
+    assert highway.move_cost > MOVE_COST_WARNING and not highway.findings
 
 
 def test_a_time_profile_and_a_duration_are_checked_along_the_drive(tmp_path):

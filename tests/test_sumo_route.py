@@ -1,7 +1,6 @@
 """Route lanes against a SUMO-driven vehicle, route geometry and network errors."""
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,8 @@ from evaluator.road.sumo_route import (check_route_edges, read_network, route_ge
 from evaluator.scenario import load_scenario
 from evaluator.scenario.build import run_netconvert
 from evaluator.scenario.scenario import Sources
+
+from conftest import without_splits
 
 STEP = 0.05
 """SUMO step [s] of the test drives."""
@@ -262,8 +263,7 @@ def test_edges_split_inside_straight_segments_give_the_path_of_the_unsplit_road(
     source = split.sources.files
     (nodes,), (edges,) = ([path for role, path in source if role == wanted] for wanted in ("nodes", "edges"))
     text = edges.read_text(encoding="utf-8")
-    (tmp_path / "lap.edg.xml").write_text(re.sub(r"\s*<split [^>]*/>", "", text).replace("\">\n    </edge>", "\"/>"),
-                                          encoding="utf-8")
+    (tmp_path / "lap.edg.xml").write_text(without_splits(text), encoding="utf-8")
     assert "<split pos" in text and "<split pos" not in (tmp_path / "lap.edg.xml").read_text(encoding="utf-8")
     sources = Sources(kind="plain", files=(("nodes", nodes), ("edges", tmp_path / "lap.edg.xml")))
     net = read_network(run_netconvert(sources, tmp_path, tmp_path / "lap.net.xml", "unsplit lap"))

@@ -20,7 +20,13 @@ What is checked, and when it is an error (the check fails) or a warning:
   friction_utilisation mu(s) g)``: the profile's speed along ``s`` (as the speed follower
   drives it, without traffic) must stay below ``sqrt(a_lim / |curvature|)`` (error);
 - a run that ends by duration must not reach the end of the route first unless the scenario
-  also ends at the route end (error).
+  also ends at the route end (error);
+- the shape points of the route's edges: libsumo's ``moveToXY``, which places the ego in
+  SUMO every SUMO step, matches its position against every lane point of the ego's current
+  edge (:func:`move_cost`); the report gives the costliest edge and its estimated cost, and
+  warns above MOVE_COST_WARNING when the traffic is light (at most LIGHT_TRAFFIC vehicles):
+  split the edge (docs/SUMO.md). With heavy traffic splitting cost SUMO's own step as much
+  as it saved (measured on highway_curves), so no warning.
 """
 
 from __future__ import annotations
@@ -51,6 +57,20 @@ KINK_WARNING, KINK_ERROR = math.radians(5.0), math.radians(20.0)
 """Heading kinks between consecutive lane shapes [rad]."""
 GRID_STEP = 0.5
 """Arc-length step of the speed check [m]."""
+MOVE_COST_BASE, MOVE_COST_PER_POINT, MOVE_COST_PER_LANE_POINT = 3.0, 0.04, 0.1
+"""``moveToXY`` with ``keepRoute`` 3 costs about MOVE_COST_BASE [us a call], MOVE_COST_PER_POINT
+[us] per shape point of all lanes of the ego's current edge and MOVE_COST_PER_LANE_POINT [us]
+per shape point of the ego's lane (a fit within 2.3 us over the edges of the unsplit
+paper_circuit, one lane of 35-176 points, and highway_curves, three lanes of 56-197 points,
+the ego alone; docs/SUMO.md)."""
+MOVE_COST_WARNING = 15.0
+"""Estimated ``moveToXY`` cost [us a call] on one route edge above which the check warns
+(0.15 ms per simulated second at the 0.1 s SUMO step, a seventh of an ego-only run)."""
+LIGHT_TRAFFIC = 10
+"""At most this many background vehicles: splitting pays. Each extra edge made SUMO's step
+0.16 us dearer with icy_patch's 3 vehicles and 8 us with highway_curves' 100 (docs/SUMO.md)."""
+SPLIT_POINTS = 20
+"""Shape points per edge the check advises (paper_circuit and icy_patch are split so)."""
 
 
 @dataclass(frozen=True)
@@ -83,7 +103,9 @@ class SpeedCheck:
 class CheckReport:
     """What ``evaluate scenario check`` measured. Lengths [m], curvature [1/m], angles [rad],
     accelerations [m/s^2], times [s]; ``network_matches_sources`` is None when not compared
-    (no sources, or ``compare_sources=False``); ``corner_speeds`` holds, per corner, the
+    (no sources, or ``compare_sources=False``); ``costliest_edge`` is the route edge where
+    placing the ego costs most (``costliest_edge_points`` shape points on
+    ``costliest_edge_lanes`` lanes, ``move_cost`` [us] by :func:`move_cost`); ``corner_speeds`` holds, per corner, the
     advised speed and the profile's speed at the apex [m/s] (nan beyond the run)."""
 
     scenario: str
@@ -107,6 +129,10 @@ class CheckReport:
     expected_duration: float
     traffic: str
     network_matches_sources: bool | None
+    costliest_edge: str
+    costliest_edge_points: int
+    costliest_edge_lanes: int
+    move_cost: float
     polyline: PolylineDistance
     corners: tuple[Corner, ...]
     corner_speeds: tuple[tuple[float, float], ...]
@@ -137,6 +163,9 @@ class CheckReport:
             ("run", f"s = {self.start_s:.1f} to {self.end_s:.1f} m in {self.expected_duration:.1f} s (without traffic)"),
             ("traffic", self.traffic),
             ("network matches sources", match),
+            ("costliest route edge", f"{self.costliest_edge}: {self.costliest_edge_points} shape points on "
+                                     f"{self.costliest_edge_lanes} lane{'s' if self.costliest_edge_lanes > 1 else ''}, "
+                                     f"placing the ego there (moveToXY) about {self.move_cost:.0f} us a SUMO step"),
         ]
         lines = [f"# Scenario check: {self.scenario}", "", f"Result: **{'passed' if self.passed else 'FAILED'}**",
                  "", "| quantity | value |", "| --- | --- |"]
@@ -243,6 +272,11 @@ def check_scenario(scenario: Scenario, *, max_lateral_acceleration: float = MAX_
                                     f"{corner.radius / corner.fit_radius - 1.0:.0%} above the circle fit "
                                     f"{corner.fit_radius:.1f} m on the lane points: the {lane_path.curvature_window:.1f} m "
                                     f"window flattens the corner; " + _narrower(lane_path.curvature_window, scenario.curvature_window is None)))
+    cost, edge, points, lanes = _costliest_edge(scenario)
+    traffic = scenario.traffic()
+    light = traffic.flow_vehicles is not None and traffic.vehicles + traffic.flow_vehicles <= LIGHT_TRAFFIC
+    if cost > MOVE_COST_WARNING and light:
+        findings.append(Finding("warning", "edge shape points", _split_advice(scenario, edge, points, cost)))
     speed = _speed_check(scenario, max_lateral_acceleration, friction_utilisation, findings)
     corner_speeds = tuple(_corner_speed(corner, scenario, path, speed, max_lateral_acceleration, friction_utilisation,
                                         findings) for corner in found)
@@ -258,8 +292,40 @@ def check_scenario(scenario: Scenario, *, max_lateral_acceleration: float = MAX_
         max_lateral_acceleration_at=float(speed.s[worst]), lateral_acceleration_limit=max_lateral_acceleration,
         speed_min=float(np.nanmin(speed.speed)), speed_max=float(np.nanmax(speed.speed)),
         start_s=float(speed.s[0]), end_s=float(speed.s[-1]), expected_duration=float(speed.time[-1]),
-        traffic=str(scenario.traffic()), network_matches_sources=matches, polyline=distance, corners=found,
+        traffic=str(traffic), network_matches_sources=matches, costliest_edge=edge, costliest_edge_points=points,
+        costliest_edge_lanes=lanes, move_cost=cost, polyline=distance, corners=found,
         corner_speeds=corner_speeds, findings=tuple(findings), speed=speed)
+
+
+def move_cost(points: int, lane_points: int) -> float:
+    """Estimated cost [us] of one ``moveToXY`` on an edge whose lanes hold ``points`` shape
+    points, ``lane_points`` of them on the ego's lane."""
+    return MOVE_COST_BASE + MOVE_COST_PER_POINT * points + MOVE_COST_PER_LANE_POINT * lane_points
+
+
+def _costliest_edge(scenario: Scenario) -> tuple[float, str, int, int]:
+    """(estimated moveToXY cost [us], id, shape points of all its lanes, lane count) of the
+    route edge where placing the ego costs most (on its lane with the most points)."""
+    net = scenario.network()
+    costs = []
+    for edge_id in dict.fromkeys(scenario.route):
+        counts = [len(lane.getShape()) for lane in net.getEdge(edge_id).getLanes()]
+        costs.append((move_cost(sum(counts), max(counts)), edge_id, sum(counts), len(counts)))
+    return max(costs, key=lambda c: c[0])
+
+
+def _split_advice(scenario: Scenario, edge: str, points: int, cost: float) -> str:
+    """The warning for a route edge with many shape points: what it costs and how to split it."""
+    where = "its .edg.xml" if scenario.sources is not None and scenario.sources.kind == "plain" else \
+        "the plain XML of the network (netconvert -s NET --plain-output-prefix NAME, then build from those sources)"
+    return (f"edge {edge} has {points} shape points on its lanes: placing the ego in SUMO (moveToXY, every SUMO "
+            f"step) costs about {MOVE_COST_PER_POINT} us per shape point of the lanes of the ego's current edge and "
+            f"{MOVE_COST_PER_LANE_POINT} us per point of its lane, {cost:.0f} us a step here against "
+            f"{move_cost(SPLIT_POINTS, SPLIT_POINTS):.0f} us on a lane of {SPLIT_POINTS}; split it into edges of about {SPLIT_POINTS} points per lane with "
+            f"<split pos=\"METRES\" id=\"NODE\" idBefore=\"EDGE\" idAfter=\"NEXT\"/> elements in {where}, each "
+            f"inside a straight segment between two shape points (the road keeps its shape; a split at a shape "
+            f"point cuts the corner), name the new edges in ego.route and the traffic's routes and departures, and "
+            f"run `evaluate scenario build` (as sumo_nets/paper_circuit does)")
 
 
 def _narrower(window: float, automatic: bool) -> str:

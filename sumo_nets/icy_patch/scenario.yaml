@@ -7,7 +7,7 @@ sources:
   edges: icy_patch.edg.xml
 traffic: [icy_patch.rou.xml]
 ego:
-  route: [approach, exit]
+  route: [approach, approach.1, approach.2, approach.3, approach.4, approach.5, exit]
   start_lane: 0
   start_position: 10.0
 end:
