@@ -106,6 +106,7 @@ class MPC:
         import osqp
         import scipy.sparse
 
+        self._sparse = scipy.sparse
         self.model = model
         self.gains = gains
         self._packed = pack_model(model)
@@ -187,9 +188,7 @@ class MPC:
         return np.concatenate([first, np.tile(later, self.n - 1), bounds])
 
     def _constraints(self, ad: np.ndarray, bd: np.ndarray) -> scipy.sparse.csc_matrix:
-        import scipy.sparse  # loaded by __init__
-
-        return scipy.sparse.coo_matrix((self._values(ad, bd), (self._rows, self._cols)), self._shape).tocsc()
+        return self._sparse.coo_matrix((self._values(ad, bd), (self._rows, self._cols)), self._shape).tocsc()
 
     def step(self, measurement: Measurement, reference: PathReference, dt: float) -> SteeringCommand:
         if self._solver is None:

@@ -17,10 +17,12 @@ from evaluator.vehicle.integrators import advance
 from evaluator.vehicle.params import ADAMS_HANDBOOK_TYRE, MagicFormulaShape, vehicle_preset
 from evaluator.vehicle.plants import (NONLINEAR, P_BR, P_PIECES_F, P_PIECES_R, P_TABLE_F, R, STATE_SIZE, VY,
                                       pack_params, rates)
-from evaluator.vehicle.tyre_table import FIT_BOUND, PIECE, PIECES, X_MAX, shape_table, tabled_shape
+from evaluator.vehicle.tyre_table import PIECE, PIECES, X_MAX, shape_table, tabled_shape
 from evaluator.vehicle.tyres import magic_formula_shape
 
 SEDAN = vehicle_preset("rajamani_sedan")
+BOUND = 2e-15
+"""The promised |table - law| (tyre_table.FIT_BOUND), written out: raising the module's bound must fail here."""
 SHAPES = {
     "presets' (ADAMS handbook)": (ADAMS_HANDBOOK_TYRE.C, ADAMS_HANDBOOK_TYRE.E),
     "docs' peaky tyres": (1.9, 0.5),
@@ -55,8 +57,8 @@ def test_the_table_is_within_its_bound_of_the_law_and_of_an_extended_precision_o
     x = sample()
     got = tabled(x, C, E)
     law = np.array([magic_formula_shape(float(v), C, E) for v in x])
-    assert np.max(np.abs(got - law)) <= FIT_BOUND
-    assert float(np.max(np.abs(got.astype(np.longdouble) - oracle(x, C, E)))) <= FIT_BOUND
+    assert np.max(np.abs(got - law)) <= BOUND
+    assert float(np.max(np.abs(got.astype(np.longdouble) - oracle(x, C, E)))) <= BOUND
     beyond = np.abs(x) >= X_MAX
     assert beyond.sum() > 5000 and np.array_equal(got[beyond], law[beyond])  # the law itself there
     inside = ~beyond

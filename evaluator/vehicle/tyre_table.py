@@ -14,8 +14,11 @@ piece's centred variable ``v`` in [-1/2, 1/2]. They are summed by Estrin's schem
 *TAOCP* vol. 2, 4.6.4), whose dependency chain is shorter than Horner's rule's (a plant step
 218 against 253 ns, ``benchmarks/tyre_table.py``). The factor ``x`` keeps ``g`` odd and
 ``g(0) = 0`` exactly, and its error relative near zero slip. Beyond ``X_MAX`` (slips far past
-the force peak), for a nan ``x`` and for a shape whose table misses ``FIT_BOUND`` (below E = -2.75
-to -4.5, depending on C; every C in [1, 2) with E in [-1, 1] gets one) the law itself is evaluated.
+the force peak), for a nan ``x`` and for a shape whose table misses ``FIT_BOUND`` on the check
+sample (E below about -4.30 at C = 1, -3.67 at C = 1.3, -2.90 at C = 1.9, -2.77 at C near 2; every
+C in [1, 2) with E in [-1, 1] gets one) the law itself is evaluated. The bound is met on the check
+sample; between its points a table close to refusal may be up to about 2.3e-15 from the law (random
+points at C = 1.999, E = -2.757); the presets' table is within 1.1e-15.
 """
 
 from __future__ import annotations
