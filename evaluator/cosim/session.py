@@ -23,9 +23,10 @@ of its full route: the edges from ``ROUTE_BEHIND`` behind its rear to the first 
 route and ``setRouteID`` (``setRoute`` keeps the passed edges). SUMO's leader search runs
 along the route, and the window always reaches beyond its range; with the ego alone in the
 simulation (no neighbours are looked up) it reaches only beyond the distance the ego can drive
-in a step (``ROUTE_AHEAD_ALONE``). After each renewal the session keeps the lane position up
-to which the window cannot change, and until the ego passes it or changes lane a sync costs
-one getter (``getLanePosition``) instead of the renewal. The neighbours' context subscription
+in a step (``ROUTE_AHEAD_ALONE``), from the start if no other vehicle is expected. After each
+renewal the session keeps the lane position up to which the window cannot change, and until
+the ego passes it or changes lane a sync costs one getter (``getLanePosition``) instead of
+the renewal. The neighbours' context subscription
 exists only once another vehicle is loaded, and a neighbour's size is read once.
 """
 
