@@ -159,6 +159,40 @@ def test_the_route_window_gives_the_series_of_the_whole_route(name, duration, fi
                                   check_exact=True)
 
 
+@pytest.mark.parametrize("name", ["paper_circuit", "icy_patch"])
+def test_on_split_edges_sumo_puts_the_ego_on_the_route_lane_at_its_front_bumper(name):
+    """The edges of these scenarios are split (moveToXY costs per shape point of the ego's
+    edge), joined by junction lanes of zero shape: placed every 2 m along the route 0.5 m left
+    of the lane centre, the ego is on the lane that the route geometry has at its front
+    bumper (never on a junction lane), and SUMO reports the pose it was given."""
+    from evaluator.cosim.frames import cg_to_front_bumper
+    from evaluator.cosim.session import SumoSession
+
+    scenario = load_scenario(name)
+    path, geometry = scenario.lane_path(), scenario.route_geometry()
+    session = SumoSession(scenario.net_file, (), seed=0, step_length=defaults.SUMO_DT)
+    session.start()
+    seen, s = [], scenario.start_s()
+    try:
+        session.add_ego(scenario.route, scenario.start_lane, scenario.start_position + SEDAN.cg_to_front_bumper,
+                        SEDAN, 20.0)
+        while s < path.length - 10.0:
+            x, y, yaw = path.pose_at(s, 0.5)
+            session.place_ego(x, y, yaw)
+            observation = session.step(20.0)
+            front = path.project(observation.x, observation.y, yaw, s)
+            lane = geometry.lane_at(float(path.route_s_at(front.s)))
+            near_join = min(abs(front.s - lane.start), abs(front.s - lane.start - lane.length)) < 0.01
+            assert observation.lane_id == lane.lane_id or near_join, (s, observation.lane_id, lane.lane_id)
+            assert math.dist((observation.x, observation.y), cg_to_front_bumper(x, y, yaw, SEDAN.cg_to_front_bumper)) < 1e-6
+            seen.append(observation.lane_id)
+            s += 2.0
+    finally:
+        session.close()
+    normal = [lane.lane_id for lane in geometry.lanes if not lane.internal]
+    assert list(dict.fromkeys(seen)) == normal and len(normal) == len(scenario.route) > 2
+
+
 def test_linear_plant_on_straight_equals_the_sumo_free_runner():
     actuator = ActuatorParams.ideal()
     cosim = run("straight", plant="linear", actuator=actuator, duration=10.0, initial_lateral_offset=0.3)
