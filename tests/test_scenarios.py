@@ -238,7 +238,8 @@ def test_a_speed_beyond_the_friction_limit_fails_the_check(tmp_path):
 
 def test_an_edge_with_many_shape_points_is_a_warning_without_heavy_traffic(tmp_path):
     """The lap as one edge per quarter (c1: 176 points on one lane): placing the ego there costs
-    about 3 + (0.04 + 0.1) 176 = 27.6 us a step (measured in a run: 26 us), split it. The
+    about 3 + (0.04 + 0.1) 176 = 27.6 us a step (measured in a run: 26 us, docs/SUMO.md; the
+    estimate must stay within the fit's stated 2.3 us of that), split it. The
     shipped, split lap has no warning (test above); nor has highway_curves, whose 100 vehicles
     make every extra edge cost SUMO's step as much as the split saves."""
     folder = copied(tmp_path, "paper_circuit")
@@ -248,10 +249,11 @@ def test_an_edge_with_many_shape_points_is_a_warning_without_heavy_traffic(tmp_p
     build_network(scenario)
     report = check_scenario(scenario, compare_sources=False)
     assert report.passed and (report.costliest_edge, report.costliest_edge_points) == ("c1", 176)
-    assert report.move_cost == pytest.approx(3.0 + 0.14 * 176)
+    assert abs(report.move_cost - 26.0) < 2.3  # measured in a run: 26 us a call; the fit's stated error 2.3 us
     (finding,) = report.findings
     assert finding.level == "warning" and finding.check == "edge shape points"
     assert "edge c1 has 176 shape points" in finding.message and "<split pos=" in finding.message
+    assert "friction.zones[].edge" in finding.message and "--precision 4" in finding.message
     highway = check_scenario(load_scenario("highway_curves"), compare_sources=False)
     assert highway.move_cost > MOVE_COST_WARNING and not highway.findings
 

@@ -275,3 +275,70 @@ def test_edges_split_inside_straight_segments_give_the_path_of_the_unsplit_road(
     a, b = route_reference_path(whole), split.lane_path()
     for name in ("x", "y", "heading", "curvature", "heading_rate"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def joined_net(folder, a_shape, b_shape):
+    """A hand-written network: lane A_0 along ``a_shape``, then B_0 along ``b_shape``, joined
+    at A's end by a junction lane of zero shape (0.1 m long as SUMO counts, as netconvert
+    writes at a node that splits an edge)."""
+    def text(shape):
+        return " ".join(f"{x!r},{y!r}" for x, y in shape)
+
+    def length(shape):
+        return sum(math.dist(p, q) for p, q in zip(shape, shape[1:]))
+
+    jx, jy = a_shape[-1]
+    file = folder / "joined.net.xml"
+    file.write_text(f'''<net version="1.20" junctionCornerDetail="5" limitTurnSpeed="5.50">
+    <location netOffset="0.00,0.00" convBoundary="-100.00,-100.00,400.00,200.00" origBoundary="-100.00,-100.00,400.00,200.00" projParameter="!"/>
+    <edge id=":J_0" function="internal">
+        <lane id=":J_0_0" index="0" speed="20.00" length="0.10" shape="{text([(jx, jy), (jx, jy)])}"/>
+    </edge>
+    <edge id="A" from="n0" to="J" priority="1">
+        <lane id="A_0" index="0" speed="20.00" length="{length(a_shape):.4f}" shape="{text(a_shape)}"/>
+    </edge>
+    <edge id="B" from="J" to="n2" priority="1">
+        <lane id="B_0" index="0" speed="20.00" length="{length(b_shape):.4f}" shape="{text(b_shape)}"/>
+    </edge>
+    <junction id="n0" type="dead_end" x="{a_shape[0][0]:.4f}" y="{a_shape[0][1]:.4f}" incLanes="" intLanes="" shape=""/>
+    <junction id="J" type="priority" x="{jx:.4f}" y="{jy:.4f}" incLanes="A_0" intLanes=":J_0_0" shape="">
+        <request index="0" response="0" foes="0" cont="0"/>
+    </junction>
+    <junction id="n2" type="dead_end" x="{b_shape[-1][0]:.4f}" y="{b_shape[-1][1]:.4f}" incLanes="B_0" intLanes="" shape=""/>
+    <connection from="A" to="B" fromLane="0" toLane="0" via=":J_0_0" dir="s" state="M"/>
+    <connection from=":J_0" to="B" fromLane="0" toLane="0" dir="s" state="M"/>
+</net>
+''', encoding="utf-8")
+    return route_geometry(read_network(file), ["A", "B"], 0, "test")
+
+
+@pytest.mark.parametrize("join, kept", [
+    ((100.0, 0.0), False),     # a split point exactly on a straight segment: not a vertex of the road
+    ((100.0, 0.00009), False),  # 0.09 mm off the chord: within the 0.1 mm of 4 decimals
+    ((100.0, 0.001), True),    # 1 mm off the chord: a vertex
+])
+def test_a_zero_length_join_on_its_neighbours_chord_is_dropped(tmp_path, join, kept):
+    """The join point of a zero-length junction lane is dropped when it lies within
+    STRAIGHT_JOIN (0.1 mm) of the chord from the point before to the point after, so the
+    route's polyline is the unsplit road's (0, 0) - (200, 0) - (300, 100); 1 mm off the
+    chord it is kept (the arc length: the two segments' lengths, closed form)."""
+    geometry = joined_net(tmp_path, [(0.0, 0.0), join], [join, (200.0, 0.0), (300.0, 100.0)])
+    if kept:
+        assert geometry.points == ((0.0, 0.0), join, (200.0, 0.0), (300.0, 100.0))
+        assert geometry.length == pytest.approx(2.0 * math.hypot(100.0, join[1]) + 100.0 * math.sqrt(2.0), abs=1e-12)
+    else:
+        assert geometry.points == ((0.0, 0.0), (200.0, 0.0), (300.0, 100.0))
+        assert geometry.length == pytest.approx(200.0 + 100.0 * math.sqrt(2.0), abs=1e-12)
+    a, junction, b = geometry.lanes
+    assert (a.lane_id, junction.lane_id, b.lane_id) == ("A_0", ":J_0_0", "B_0")
+    assert b.start == junction.start == pytest.approx(math.hypot(100.0, join[1]), abs=1e-12)
+
+
+@pytest.mark.parametrize("after", [(50.0, 0.0), (-50.0, 0.0)])
+def test_a_zero_length_join_where_the_road_doubles_back_is_kept(tmp_path, after):
+    """A join point on the line through its neighbours but outside the chord between them
+    (the road goes out to x = 100 m and back along the same line) is a vertex: dropping it
+    would cut the route's arc length from 100 + |100 - x| m to |x| m."""
+    geometry = joined_net(tmp_path, [(0.0, 0.0), (100.0, 0.0)], [(100.0, 0.0), after])
+    assert geometry.points == ((0.0, 0.0), (100.0, 0.0), after)
+    assert geometry.length == pytest.approx(100.0 + 100.0 - after[0], abs=1e-12)

@@ -33,8 +33,16 @@ join starts behind the previous shape's end (overlapping shapes): that point is 
 STRAIGHT_JOIN = 1e-4
 """A point where a junction lane of zero length (netconvert's junction of a straight
 continuation, as at a node that splits an edge) joins two lanes, and that lies closer than
-this [m] to the chord of its neighbours, is not a vertex of the road (netconvert rounds
-coordinates to 0.1 mm): the route's polyline drops it."""
+this [m] to the chord of its neighbours with its projection strictly inside the chord, is
+not a vertex of the road: the route's polyline drops it. The threshold relies on the
+network's 4 decimals (`evaluate scenario build` runs netconvert with --precision 4, which
+puts a split point within 0.1 mm of the chord); a network written with 2 decimals keeps its
+split points (measured on paper_circuit built so: the split lap's path up to 2.9 mm and
+6.5e-4 1/m off the unsplit lap's). Real nodes on straight segments are dropped too, and the
+path, pinned at the polyline's vertices, loosens there: icy_patch's exit straight (node b at
+(350, 300) dropped) lies up to 1.18 mm off x = 350 m (0.012 mm with b kept), its heading up
+to 2.2e-5 rad off; paper_circuit's path (n1-n3 dropped) moves by up to 0.18 mm, 2.1e-6 rad
+and 2.6e-7 1/m."""
 LISTED_NAMES = 8
 """How many edge or lane ids an error message lists at most."""
 
@@ -235,9 +243,14 @@ def _shape(lane) -> list[tuple[float, float]]:
     return shape
 
 
-def _chord_distance(a: Sequence[float], p: Sequence[float], b: Sequence[float]) -> float:
-    """Distance [m] of ``p`` from the line through ``a`` and ``b``."""
-    return abs((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])) / math.dist(a, b)
+def _on_chord(a: Sequence[float], p: Sequence[float], b: Sequence[float]) -> bool:
+    """Whether ``p`` lies closer than STRAIGHT_JOIN [m] to the line through ``a`` and ``b``
+    with its projection strictly between them (a point on the line beyond ``b`` or before
+    ``a`` is where the road doubles back, a vertex)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    chord2 = dx * dx + dy * dy
+    along = (p[0] - a[0]) * dx + (p[1] - a[1]) * dy
+    return 0.0 < along < chord2 and abs(dx * (p[1] - a[1]) - dy * (p[0] - a[0])) < STRAIGHT_JOIN * math.sqrt(chord2)
 
 
 def _lane_borders(lane) -> tuple[float, ...]:
@@ -273,7 +286,7 @@ def route_geometry(net: sumolib.net.Net, edges: Sequence[str], start_lane: int, 
             start = s + gap
             if gap < JOIN_TOLERANCE:
                 shape, start = shape[1:], s
-                if straight and shape and len(points) > 1 and _chord_distance(points[-2], points[-1], shape[0]) < STRAIGHT_JOIN:
+                if straight and shape and len(points) > 1 and _on_chord(points[-2], points[-1], shape[0]):
                     # s stays the join's; the next point adds its distance from the point before
                     s -= math.dist(points[-2], points.pop())
             if len(shape) > 1 and len(points) > 1 and _turn(points[-2], points[-1], shape[0]) > MAX_JOIN_TURN:

@@ -324,8 +324,11 @@ def _split_advice(scenario: Scenario, edge: str, points: int, cost: float) -> st
             f"{move_cost(SPLIT_POINTS, SPLIT_POINTS):.0f} us on a lane of {SPLIT_POINTS}; split it into edges of about {SPLIT_POINTS} points per lane with "
             f"<split pos=\"METRES\" id=\"NODE\" idBefore=\"EDGE\" idAfter=\"NEXT\"/> elements in {where}, each "
             f"inside a straight segment between two shape points (the road keeps its shape; a split at a shape "
-            f"point cuts the corner), name the new edges in ego.route and the traffic's routes and departures, and "
-            f"run `evaluate scenario build` (as sumo_nets/paper_circuit does)")
+            f"point cuts the corner), name the new edges in ego.route, in the traffic's routes and departures and in "
+            f"friction.zones[].edge (a zone on a split edge covers only its first piece), and run `evaluate scenario "
+            f"build` (as sumo_nets/paper_circuit does; its --precision 4 keeps the split points within 0.1 mm of the "
+            f"road, where the route drops them: a network written with fewer decimals keeps them as vertices of the "
+            f"reference path)")
 
 
 def _narrower(window: float, automatic: bool) -> str:
