@@ -45,7 +45,8 @@ COSIM_COLUMNS = ("gap_leader", "gap_follower", "ttc", "sumo_residual", "sumo_spe
                  "lane_departure", "collision")
 (GAP_LEADER, GAP_FOLLOWER, TTC, SUMO_RESIDUAL, SUMO_SPEED_RESIDUAL, LANE_DEPARTURE,
  COLLISION) = range(len(COSIM_COLUMNS))
-"""Units: gap_leader, gap_follower [m] bumper to bumper (nan: none within 250 m); ttc [s] time
+"""Units: gap_leader, gap_follower [m] bumper to bumper (nan: none found; the follower is searched 250 m
+behind, the leader at least 250 m ahead: SUMO may report one farther, up to 322 m on icy_patch); ttc [s] time
 to collision with the leader (inf when not closing); sumo_residual [m] distance between SUMO's
 ego front bumper and the plant's; sumo_speed_residual [m/s] SUMO's ego speed minus the plant's;
 lane_departure 1 while no lane of the route's edge holds the whole ego body

@@ -46,7 +46,7 @@ EGO_ID = "ego"
 EGO_TYPE = "ego_type"
 EGO_ROUTE = "ego_route"
 KEEP_ROUTE_EXACT = 3  # bit0: map onto the ego's route only; bit1: exact position, lateral offset included
-NEIGHBOUR_RANGE = 250.0  # leader / follower search distance [m]
+NEIGHBOUR_RANGE = 250.0  # leader / follower search distance [m] (for the leader a minimum: SUMO may report one farther)
 BODY_RANGE = 50.0  # vehicles whose front bumper is this close to the ego's are checked body to body [m]
 ROUTE_AHEAD = NEIGHBOUR_RANGE + 50.0
 """The ego's SUMO route reaches at least this far ahead of its front bumper [m] (the leader
