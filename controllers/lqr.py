@@ -61,15 +61,19 @@ def validate_weights(owner: str, gains: LQRGains) -> None:
 
 @functools.lru_cache(maxsize=32)
 def gain_schedule(model: ControllerModel, gains: LQRGains) -> np.ndarray:
-    """K [rad/m, rad s/m, rad/rad, rad s/rad] at each speed of :data:`SPEED_GRID`, shape (n, 4)."""
-    import control  # python-control: only when a gain schedule is first needed
+    """K [rad/m, rad s/m, rad/rad, rad s/rad] at each speed of :data:`SPEED_GRID`, shape (n, 4):
+    ``K = R^-1 B^T P`` with ``P`` the stabilising solution of the continuous algebraic Riccati
+    equation ``A^T P + P A - P B R^-1 B^T P + Q = 0`` (scipy.linalg, which numba has loaded
+    already; python-control's ``lqr``, which tests/test_baselines.py compares, imports
+    scipy.signal and matplotlib: 1 s of a process's start-up)."""
+    from scipy.linalg import solve_continuous_are
 
     q, r = gains.weights()
     rows = []
     for vx in SPEED_GRID:
         a, b, _ = error_model(model, vx)
-        k, _, _ = control.lqr(a, b.reshape(4, 1), q, r)
-        rows.append(np.asarray(k).reshape(4))
+        p = solve_continuous_are(a, b.reshape(4, 1), q, np.array([[r]]))
+        rows.append(b @ p / r)
     table = np.array(rows)
     table.flags.writeable = False
     return table
