@@ -5,7 +5,7 @@
 the equilibrium of :mod:`controllers.error_model` (``x* = (0, 0, -beta*, 0)``, ``delta*`` of
 Tagne (7)), since ``delta_ff = delta* - k3 beta*``; on the design model the steady state on a
 circle is then ``e = 0``, ``psi_e = -beta*`` (3.15). ``K(vx)`` minimises
-``integral(x' Q x + R delta^2) dt`` for the model at speed ``vx`` (python-control's ``lqr``),
+``integral(x' Q x + R delta^2) dt`` for the model at speed ``vx`` (the continuous Riccati solution, scipy.linalg),
 computed once per model and weights on :data:`SPEED_GRID` and interpolated linearly in speed.
 """
 

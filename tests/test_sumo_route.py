@@ -334,7 +334,7 @@ def test_a_zero_length_join_on_its_neighbours_chord_is_dropped(tmp_path, join, k
     assert b.start == junction.start == pytest.approx(math.hypot(100.0, join[1]), abs=1e-12)
 
 
-@pytest.mark.parametrize("after", [(50.0, 0.0), (-50.0, 0.0)])
+@pytest.mark.parametrize("after", [(50.0, 0.0), (-50.0, 0.0), (0.0, 0.0)])  # the last: a chord of zero length
 def test_a_zero_length_join_where_the_road_doubles_back_is_kept(tmp_path, after):
     """A join point on the line through its neighbours but outside the chord between them
     (the road goes out to x = 100 m and back along the same line) is a vertex: dropping it

@@ -64,7 +64,8 @@ class EgoObservation(NamedTuple):
     """What SUMO reports of the ego after a step.
 
     x, y front bumper [m]; speed [m/s]; lane_id ('' when off the road); gap_leader, gap_follower
-    bumper-to-bumper gaps [m] (nan: none within NEIGHBOUR_RANGE), the leader's the distance
+    bumper-to-bumper gaps [m] (nan: none found; the follower searched NEIGHBOUR_RANGE behind, the
+    leader at least NEIGHBOUR_RANGE ahead: SUMO may report one farther), the leader's the distance
     between the bodies when it is within BODY_RANGE; leader_speed [m/s]; collision True if
     the ego's body overlaps another's or SUMO registered a collision involving the ego in the
     step; collision_with the other vehicle's id ('' without a collision).
