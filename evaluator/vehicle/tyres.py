@@ -27,10 +27,17 @@ def magic_formula_factor(C_axle: float, Fz0: float, C: float) -> float:
 
 
 @njit(cache=True)
+def curvature_blend(x: float, E: float) -> float:
+    """The argument ``x - E (x - atan x)`` [-] of the Magic Formula's outer atan at ``x = B
+    alpha`` with the curvature factor ``E`` (Pacejka 2012, eq. 4.49)."""
+    return x - E * (x - math.atan(x))
+
+
+@njit(cache=True)
 def magic_formula_shape(x: float, C: float, E: float) -> float:
     """The Magic Formula's normalised shape ``g(x) = sin(C atan(x - E (x - atan x)))`` [-] of
     ``x = B alpha`` (Pacejka 2012, eq. 4.49 with the peak 1), odd in ``x``."""
-    return math.sin(C * math.atan(x - E * (x - math.atan(x))))
+    return math.sin(C * math.atan(curvature_blend(x, E)))
 
 
 @njit(cache=True)
@@ -54,7 +61,7 @@ def magic_formula_slope(alpha: float, peak: float, B: float, C: float, E: float)
     """``d/d(alpha)`` of ``peak sin(C atan(B a - E (B a - atan(B a))))``, the law of
     :func:`magic_formula_force` with ``peak = mu Fz`` [unit of peak per rad]."""
     Ba = B * alpha
-    shape = Ba - E * (Ba - math.atan(Ba))
+    shape = curvature_blend(Ba, E)
     return peak * math.cos(C * math.atan(shape)) * C / (1.0 + shape * shape) * B * (1.0 - E + E / (1.0 + Ba * Ba))
 
 
