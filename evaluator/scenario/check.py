@@ -25,8 +25,8 @@ What is checked, and when it is an error (the check fails) or a warning:
   SUMO every SUMO step, matches its position against every lane point of the ego's current
   edge (:func:`move_cost`); the report gives the costliest edge and its estimated cost, and
   warns above MOVE_COST_WARNING when the traffic is light (at most LIGHT_TRAFFIC vehicles):
-  split the edge (docs/SUMO.md). With heavy traffic splitting cost SUMO's own step as much
-  as it saved (measured on highway_curves), so no warning.
+  split the edge (docs/SUMO.md). With heavy traffic splitting made SUMO's own step dearer
+  than it saved (highway_curves: the run 204 -> 233 ms per 60 s), so no warning.
 """
 
 from __future__ import annotations
